@@ -1,0 +1,107 @@
+"""``MultiAgentReplayBuffer``: joint transitions, one sample = one (time, env copy) with all N agents."""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import BaseBuffer, ReplayBuffer
+from stable_baselines3.common.vec_env import VecNormalize
+
+
+class MultiAgentReplayBufferSamples(NamedTuple):
+    """A batch of B joint transitions (DESIGN.md, "Joint replay buffer")."""
+
+    observations: th.Tensor  # (B, N, D)
+    actions: th.Tensor  # (B, N, A), scaled to [-1, 1]
+    next_observations: th.Tensor  # (B, N, D)
+    dones: th.Tensor  # (B, 1): 1 only for a real termination (step-limit ends are masked out)
+    rewards: th.Tensor  # (B, N): the VecEnv reward of each agent
+    team_rewards: th.Tensor  # (B, N): each agent's team reward (global critic)
+    individual_rewards: th.Tensor  # (B, N): each agent's individual reward (local critic)
+
+
+class MultiAgentReplayBuffer(ReplayBuffer):
+    """Joint replay buffer over the slots of a multi-agent VecEnv (``n_envs * N`` slots, env-major).
+
+    ``buffer_size`` counts agent-transitions, like SB3's: it keeps ``max(buffer_size // n_envs, 1)`` rows,
+    each holding one joint transition of every copy (``n_envs`` agent-transitions a row).
+
+    Memory, all float32: one agent-transition costs ``4 * (2 * D + A + 3)`` bytes (obs, next obs, action,
+    reward, team and individual reward) plus ``8 / N`` bytes for the joint done and timeout flags: about
+    179 bytes on cover-3 (D=18, A=5), so the paper's 1e6 buffer takes 179 MB.
+
+    :param n_agents: agents per copy (N); ``n_envs`` must be a multiple of it.
+    """
+
+    def __init__(self, buffer_size: int, observation_space: spaces.Space, action_space: spaces.Space,
+                 device: th.device | str = "auto", n_envs: int = 1, optimize_memory_usage: bool = False,
+                 handle_timeout_termination: bool = True, n_agents: int = 1) -> None:
+        if optimize_memory_usage:
+            raise ValueError("MultiAgentReplayBuffer does not support optimize_memory_usage=True")
+        if n_envs % n_agents:
+            raise ValueError(f"{n_envs} slots are not a whole number of copies of {n_agents} agents")
+        # BaseBuffer, not ReplayBuffer.__init__: that would allocate per-slot arrays we do not use
+        BaseBuffer.__init__(self, buffer_size, observation_space, action_space, device, n_envs=n_envs)
+        self.n_agents = n_agents
+        self.n_copies = n_envs // n_agents
+        self.buffer_size = max(buffer_size // n_envs, 1)
+        self.optimize_memory_usage = False
+        self.handle_timeout_termination = handle_timeout_termination
+        rows, c, n, d = self.buffer_size, self.n_copies, n_agents, int(np.prod(self.obs_shape))
+        self.observations = np.zeros((rows, c, n, d), dtype=np.float32)
+        self.next_observations = np.zeros((rows, c, n, d), dtype=np.float32)
+        self.actions = np.zeros((rows, c, n, self.action_dim), dtype=np.float32)
+        self.rewards = np.zeros((rows, c, n), dtype=np.float32)
+        self.team_rewards = np.zeros((rows, c, n), dtype=np.float32)
+        self.individual_rewards = np.zeros((rows, c, n), dtype=np.float32)
+        self.dones = np.zeros((rows, c), dtype=np.float32)
+        self.timeouts = np.zeros((rows, c), dtype=np.float32)
+
+    def nbytes(self) -> int:
+        """Bytes held by the arrays."""
+        return sum(getattr(self, k).nbytes for k in ("observations", "next_observations", "actions", "rewards",
+                                                     "team_rewards", "individual_rewards", "dones", "timeouts"))
+
+    def _joint(self, x: np.ndarray) -> np.ndarray:
+        return np.asarray(x, dtype=np.float32).reshape(self.n_copies, self.n_agents, -1)
+
+    def add(self, obs: np.ndarray, next_obs: np.ndarray, action: np.ndarray, reward: np.ndarray,
+            done: np.ndarray, infos: list[dict[str, Any]]) -> None:
+        """Store one VecEnv step: per-slot arrays ``(n_envs, ...)`` become ``(n_copies, N, ...)``."""
+        p, shape = self.pos, (self.n_copies, self.n_agents)
+        self.observations[p] = self._joint(obs)
+        self.next_observations[p] = self._joint(next_obs)
+        self.actions[p] = self._joint(action)
+        self.rewards[p] = np.asarray(reward, dtype=np.float32).reshape(shape)
+        self.team_rewards[p] = np.array([i.get("team_reward", 0.0) for i in infos], np.float32).reshape(shape)
+        self.individual_rewards[p] = np.array([i.get("individual_reward", 0.0) for i in infos],
+                                              np.float32).reshape(shape)
+        # a copy's joint transition ends when its episode ends (every slot done); a step-limit end
+        # (TimeLimit.truncated) is stored as a timeout so the critics bootstrap through it
+        done_slots = np.asarray(done, dtype=bool).reshape(shape)
+        self.dones[p] = done_slots.all(axis=1)
+        if self.handle_timeout_termination:
+            timeout = np.array([i.get("TimeLimit.truncated", False) for i in infos], bool).reshape(shape)
+            self.timeouts[p] = timeout.all(axis=1)
+        self.pos += 1
+        if self.pos == self.buffer_size:
+            self.full, self.pos = True, 0
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> MultiAgentReplayBufferSamples:
+        upper = self.buffer_size if self.full else self.pos
+        return self._get_samples(np.random.randint(0, upper, size=batch_size), env=env)
+
+    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None
+                     ) -> MultiAgentReplayBufferSamples:
+        if env is not None:
+            raise ValueError("VecNormalize is not supported with the joint replay buffer")
+        copies = np.random.randint(0, self.n_copies, size=len(batch_inds))
+        done = self.dones[batch_inds, copies] * (1.0 - self.timeouts[batch_inds, copies])
+        data = (self.observations[batch_inds, copies], self.actions[batch_inds, copies],
+                self.next_observations[batch_inds, copies], done[:, None],
+                self.rewards[batch_inds, copies], self.team_rewards[batch_inds, copies],
+                self.individual_rewards[batch_inds, copies])
+        return MultiAgentReplayBufferSamples(*(th.as_tensor(x, device=self.device) for x in data))

@@ -1,0 +1,76 @@
+"""Scores of whole episodes, and a callback that logs them during training.
+
+SB3's ``evaluate_policy`` counts per-slot episodes; a multi-agent VecEnv reports each env episode on
+all N slots, so these helpers count every env episode once (slot ``e * N`` of copy ``e``).
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecEnv
+
+
+def episode_scores(model: BaseAlgorithm | Any, env: VecEnv, n_episodes: int, deterministic: bool = True) -> np.ndarray:
+    """Run ``model`` on ``env`` until ``n_episodes`` whole env episodes end; their scores (``episode.r``).
+
+    Every copy runs the same number of episodes (the first ``n_episodes`` finished are kept), so short
+    episodes do not bias the mean.
+    """
+    n = int(env.num_agents)
+    copies = env.num_envs // n
+    per_copy = -(-n_episodes // copies)
+    done_counts, scores = np.zeros(copies, dtype=int), []
+    obs = env.reset()
+    while (done_counts < per_copy).any():
+        actions, _ = model.predict(obs, deterministic=deterministic)
+        obs, _, dones, infos = env.step(actions)
+        for e in range(copies):
+            if dones[e * n] and "episode" in infos[e * n] and done_counts[e] < per_copy:
+                scores.append(float(infos[e * n]["episode"]["r"]))
+                done_counts[e] += 1
+    return np.asarray(scores[:n_episodes])
+
+
+def confidence_interval(x: np.ndarray, z: float = 1.96) -> float:
+    """Half-width of the normal-approximation 95% confidence interval of the mean."""
+    x = np.asarray(x, dtype=float)
+    return float(z * x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
+
+
+class ScoreLogCallback(BaseCallback):
+    """Writes a ``monitor.csv`` of training episodes (``r`` score, ``l`` length, ``t`` seconds, env steps)."""
+
+    def __init__(self, path: str | Path) -> None:
+        super().__init__()
+        self.path = Path(path)
+        self.rows: list[dict[str, float]] = []
+
+    def _on_training_start(self) -> None:
+        self.t0 = time.time()
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = self.path.open("a" if self.path.exists() else "w", newline="")
+        self._writer = csv.DictWriter(self._file, fieldnames=["r", "l", "t", "env_steps"])
+        if self._file.tell() == 0:
+            self._writer.writeheader()
+
+    def _on_step(self) -> bool:
+        n = int(self.training_env.num_agents)
+        infos, dones = self.locals["infos"], self.locals["dones"]
+        for e in range(len(infos) // n):
+            if dones[e * n] and "episode" in infos[e * n]:
+                ep = infos[e * n]["episode"]
+                row = {"r": round(float(ep["r"]), 4), "l": int(ep["l"]), "t": round(time.time() - self.t0, 2),
+                       "env_steps": self.num_timesteps // n}
+                self.rows.append(row)
+                self._writer.writerow(row)
+        return True
+
+    def _on_training_end(self) -> None:
+        self._file.close()

@@ -1,0 +1,113 @@
+"""The observation encoder (eq. 8) and the graph state encoder (Algorithm 1) of MAGAC.
+
+Everything here works on joint tensors ``(B, N, ...)``: B samples (env copies) of N agents. No weight
+depends on N and no N x N tensor is ever built: aggregating over the *other* agents is O(N)
+(``(sum - self) / (N - 1)`` for the mean; a top-2 for the max).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch as th
+from torch import nn
+
+AGGREGATIONS = ("mean", "sum", "max")
+
+
+def aggregate_others(messages: th.Tensor, how: str = "mean") -> th.Tensor:
+    """For every node i, aggregate the messages of all nodes j != i. ``(B, N, H) -> (B, N, H)``.
+
+    A lone node (N = 1) receives zeros.
+    """
+    n = messages.shape[1]
+    if n == 1:
+        return th.zeros_like(messages)
+    if how == "mean":
+        return (messages.sum(dim=1, keepdim=True) - messages) / (n - 1)
+    if how == "sum":
+        return messages.sum(dim=1, keepdim=True) - messages
+    if how == "max":
+        top, idx = messages.topk(2, dim=1)  # (B, 2, H): the largest and second largest per feature
+        is_argmax = idx[:, :1] == th.arange(n, device=messages.device).view(1, n, 1)  # (B, N, H)
+        return th.where(is_argmax, top[:, 1:2], top[:, :1])
+    raise ValueError(f"unknown aggregation {how!r}; use one of {AGGREGATIONS}")
+
+
+def mlp(in_dim: int, hidden: Sequence[int], out_dim: int | None, activation_fn: type[nn.Module]) -> nn.Sequential:
+    """Linear + activation for each hidden size, then an optional linear output layer."""
+    layers: list[nn.Module] = []
+    for h in hidden:
+        layers += [nn.Linear(in_dim, h), activation_fn()]
+        in_dim = h
+    if out_dim is not None:
+        layers.append(nn.Linear(in_dim, out_dim))
+    return nn.Sequential(*layers)
+
+
+class ObservationEncoder(nn.Module):
+    """eq. 8, ``h_i = e(o_i | w_c)``: one encoder per agent class c, reading that class's unpadded slice.
+
+    :param class_obs_dims: unpadded observation size of each class.
+    """
+
+    def __init__(self, class_obs_dims: Sequence[int], hidden_dim: int, activation_fn: type[nn.Module]) -> None:
+        super().__init__()
+        self.class_obs_dims = list(class_obs_dims)
+        self.hidden_dim = hidden_dim
+        self.encoders = nn.ModuleList(mlp(d, [hidden_dim], None, activation_fn) for d in self.class_obs_dims)
+
+    def forward(self, obs: th.Tensor, class_index: Sequence[th.Tensor] | None = None) -> th.Tensor:
+        """``obs (B, N, D_pad)`` -> ``h (B, N, H)``; ``class_index[c]`` lists the agents of class c."""
+        if len(self.encoders) == 1:
+            return self.encoders[0](obs[..., : self.class_obs_dims[0]])
+        assert class_index is not None, "several agent classes: pass the agents of each class"
+        h = obs.new_zeros(*obs.shape[:2], self.hidden_dim)
+        for c, idx in enumerate(class_index):
+            if len(idx):
+                h[:, idx] = self.encoders[c](obs[:, idx, : self.class_obs_dims[c]])
+        return h
+
+
+class GraphLayer(nn.Module):
+    """One iteration of Algorithm 1: ``h_i <- sigma(W_f [h_i, AGG_{j != i} W_v h_j])``."""
+
+    def __init__(self, in_dim: int, out_dim: int, activation_fn: type[nn.Module], aggregation: str) -> None:
+        super().__init__()
+        if aggregation not in AGGREGATIONS:
+            raise ValueError(f"unknown aggregation {aggregation!r}; use one of {AGGREGATIONS}")
+        self.W_v = nn.Linear(in_dim, in_dim)
+        self.W_f = nn.Linear(2 * in_dim, out_dim)
+        self.act = activation_fn()
+        self.aggregation = aggregation
+
+    def forward(self, h: th.Tensor) -> th.Tensor:
+        agg = aggregate_others(self.W_v(h), self.aggregation)  # (B, N, H)
+        return self.act(self.W_f(th.cat([h, agg], dim=-1)))
+
+
+class GraphStateEncoder(nn.Module):
+    """Algorithm 1: K graph layers over the agents' encodings; ``s_i = h_i^K``. ``(B, N, H) -> (B, N, H)``."""
+
+    def __init__(self, dim: int, n_layers: int, activation_fn: type[nn.Module], aggregation: str) -> None:
+        super().__init__()
+        self.layers = nn.ModuleList(GraphLayer(dim, dim, activation_fn, aggregation) for _ in range(n_layers))
+
+    def forward(self, h: th.Tensor) -> th.Tensor:
+        for layer in self.layers:
+            h = layer(h)
+        return h
+
+
+class StateEncoder(nn.Module):
+    """Figure 2's front end: observation encoder (eq. 8) then graph state encoder (Algorithm 1)."""
+
+    def __init__(self, class_obs_dims: Sequence[int], hidden_dim: int, n_graph_layers: int,
+                 activation_fn: type[nn.Module], aggregation: str) -> None:
+        super().__init__()
+        self.obs_encoder = ObservationEncoder(class_obs_dims, hidden_dim, activation_fn)
+        self.graph = GraphStateEncoder(hidden_dim, n_graph_layers, activation_fn, aggregation)
+        self.features_dim = hidden_dim
+
+    def forward(self, obs: th.Tensor, class_index: Sequence[th.Tensor] | None = None) -> th.Tensor:
+        return self.graph(self.obs_encoder(obs, class_index))

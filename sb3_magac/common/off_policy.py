@@ -1,0 +1,128 @@
+"""``MultiAgentOffPolicyAlgorithm``: SB3's ``OffPolicyAlgorithm`` over the slots of a multi-agent VecEnv.
+
+It reads the agent layout from the VecEnv (never from mpe2), wires the joint replay buffer, groups
+slots for ``predict`` through the policy's layout, and lets ``set_env`` / ``load(env=...)`` move a
+model to another number of agents when the class observation sizes match.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.type_aliases import GymEnv
+from stable_baselines3.common.utils import check_for_correct_spaces
+from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
+
+from .buffers import MultiAgentReplayBuffer
+
+HOW_TO_WRAP = ("wrap it with sb3_magac.wrappers.make_vec_env('cover-3') (an mpe2 scenario) or "
+               "sb3_magac.wrappers.MultiAgentVecEnv(lambda: my_parallel_env(), n_envs) (any PettingZoo "
+               "ParallelEnv)")
+
+
+@dataclass(frozen=True)
+class AgentLayout:
+    """The agents of one env copy, as the VecEnv reports them (DESIGN.md, "Layout attributes")."""
+
+    num_agents: int
+    agent_names: tuple[str, ...]
+    agent_classes: tuple[int, ...]
+    class_obs_dims: tuple[int, ...]
+
+    @classmethod
+    def of(cls, env: Any) -> AgentLayout:
+        """Read the layout from a multi-agent VecEnv; a clear ``TypeError`` for anything else."""
+        if env is None:
+            raise TypeError("no environment given")
+        if not isinstance(env, VecEnv):
+            kind = type(env).__name__
+            if hasattr(env, "possible_agents"):
+                raise TypeError(f"got a raw PettingZoo env ({kind}); {HOW_TO_WRAP}")
+            raise TypeError(f"got {kind}, not a multi-agent VecEnv; {HOW_TO_WRAP}")
+        missing = [a for a in ("num_agents", "agent_names", "agent_classes", "class_obs_dims")
+                   if not hasattr(env, a)]
+        if missing:
+            raise TypeError(f"{type(env).__name__} has no agent layout ({', '.join(missing)} missing): it is "
+                            f"a single-agent or supersuit VecEnv; {HOW_TO_WRAP}")
+        layout = cls(int(env.num_agents), tuple(env.agent_names), tuple(int(c) for c in env.agent_classes),
+                     tuple(int(d) for d in env.class_obs_dims))
+        if env.num_envs % layout.num_agents:
+            raise ValueError(f"{env.num_envs} slots are not a whole number of copies of {layout.num_agents} agents")
+        return layout
+
+
+class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
+    """The base of every algorithm here: ``OffPolicyAlgorithm`` plus the agent layout and a joint buffer.
+
+    ``num_timesteps`` counts agent-steps (SB3's ``+= num_envs``); ``buffer_size`` counts agent-transitions;
+    one joint replay sample is one (time, env copy) with all N agents.
+    """
+
+    layout: AgentLayout
+
+    def __init__(self, policy: Any, env: GymEnv | str | None, learning_rate: Any,
+                 policy_kwargs: dict[str, Any] | None = None, _init_setup_model: bool = True,
+                 **kwargs: Any) -> None:
+        policy_kwargs = dict(policy_kwargs or {})
+        if env is not None:
+            self.layout = AgentLayout.of(env)
+            policy_kwargs.setdefault("class_obs_dims", list(self.layout.class_obs_dims))
+        super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, support_multi_env=True,
+                         monitor_wrapper=False, supported_action_spaces=(spaces.Box,),
+                         replay_buffer_class=MultiAgentReplayBuffer, **kwargs)
+        if _init_setup_model:
+            self._setup_model()
+
+    @property
+    def num_agents(self) -> int:
+        return self.layout.num_agents
+
+    def _check_layout(self, layout: AgentLayout) -> None:
+        ours = list(self.policy_kwargs.get("class_obs_dims", layout.class_obs_dims))
+        if list(layout.class_obs_dims) != ours:
+            raise ValueError(f"the env's agent classes see observations of sizes {list(layout.class_obs_dims)}, "
+                             f"the model was built for {ours}; fix the sizes (e.g. num_agent_neighbors / "
+                             "num_landmark_neighbors) so they match")
+
+    def _setup_model(self) -> None:
+        if self.env is not None:  # load(env=...) brings another env: its layout wins over the saved one
+            self.layout = AgentLayout.of(self.env)
+            self._check_layout(self.layout)
+        self.replay_buffer_class = MultiAgentReplayBuffer
+        self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_agents": self.layout.num_agents}
+        super()._setup_model()
+        self.policy.set_agent_layout(self.layout.agent_classes)
+
+    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
+        """Accept an env with another N when its class observation sizes match the model's.
+
+        The replay buffer is rebuilt (empty) when its shape no longer fits, with a warning.
+        """
+        layout = AgentLayout.of(env)
+        self._check_layout(layout)
+        env = self._wrap_env(env, self.verbose)
+        check_for_correct_spaces(env, self.observation_space, self.action_space)
+        self._vec_normalize_env = unwrap_vec_normalize(env)
+        if force_reset:
+            self._last_obs = None
+        buf = self.replay_buffer
+        if buf is not None and (env.num_envs != self.n_envs or layout.num_agents != self.layout.num_agents):
+            warnings.warn(f"the replay buffer was built for {self.n_envs} slots of {self.layout.num_agents} "
+                          f"agents; starting an empty one for {env.num_envs} slots of {layout.num_agents}",
+                          stacklevel=2)
+            self.replay_buffer = MultiAgentReplayBuffer(
+                self.buffer_size, self.observation_space, self.action_space, device=self.device,
+                n_envs=env.num_envs, n_agents=layout.num_agents)
+        self.n_envs, self.env, self.layout = env.num_envs, env, layout
+        self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_agents": layout.num_agents}
+        self.policy.set_agent_layout(layout.agent_classes)
+
+    def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
+        """Count each episode once (every slot of a copy reports the same ``episode``)."""
+        n = self.layout.num_agents
+        super()._update_info_buffer(infos[::n], None if dones is None else dones[::n])

@@ -1,0 +1,171 @@
+"""MAGAC: Multi-Agent Graph-based soft Actor-Critic (the paper, section 3), and MAGAC-DD with the dual critic."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+import torch as th
+import torch.nn.functional as F
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
+from stable_baselines3.common.utils import polyak_update
+
+from ..common.buffers import MultiAgentReplayBufferSamples
+from ..common.off_policy import MultiAgentOffPolicyAlgorithm
+from .policies import GraphPolicy
+
+GLOBAL_REWARDS = ("team", "reward")
+
+
+class MAGAC(MultiAgentOffPolicyAlgorithm):
+    """Graph-based multi-agent SAC with an optional dual critic (MAGAC-DD).
+
+    The actor is trained on ``w1 * (global term) + w2 * (local term)`` (eqs. 9-11), ``w2`` starts at 1 and
+    decays by ``decay`` per gradient step (eq. 12). With ``dual_critic=False`` (plain MAGAC) only the global
+    critic is trained and used (``w1 = 1, w2 = 0``).
+
+    :param ent_coef: the temperature alpha (the paper: 0.02), or ``"auto"`` / ``"auto_0.1"`` to learn it
+        towards ``target_entropy`` (``"auto"``: minus the action size).
+    :param dual_critic: MAGAC-DD: also train the local critic on individual rewards and mix it in.
+    :param decay: eq. 12's factor, ``w2 <- w2 * decay`` per gradient step. The paper's Table 1 says
+        "decay 0.001"; read here as ``1 - decay`` (w2 *= 0.999), see REFERENCE.md.
+    :param global_reward: what the global critic learns: ``"team"`` (the VecEnv's ``team_reward`` info,
+        DESIGN.md's table) or ``"reward"`` (the VecEnv reward: on cover, team + the agent's collisions).
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"GraphPolicy": GraphPolicy}
+    policy: GraphPolicy
+
+    def __init__(self, policy: str | type[GraphPolicy], env: GymEnv | None, learning_rate: float | Schedule = 1e-3,
+                 buffer_size: int = 1_000_000, learning_starts: int = 1000, batch_size: int = 128,
+                 tau: float = 0.005, gamma: float = 0.99, train_freq: int | tuple[int, str] = 1,
+                 gradient_steps: int = 1, ent_coef: str | float = 0.02, target_entropy: str | float = "auto",
+                 dual_critic: bool = False, decay: float = 0.999, global_reward: str = "team",
+                 target_update_interval: int = 1, policy_kwargs: dict[str, Any] | None = None,
+                 stats_window_size: int = 100, tensorboard_log: str | None = None, verbose: int = 0,
+                 seed: int | None = None, device: th.device | str = "auto", _init_setup_model: bool = True) -> None:
+        if global_reward not in GLOBAL_REWARDS:
+            raise ValueError(f"unknown global_reward {global_reward!r}; use one of {GLOBAL_REWARDS}")
+        self.ent_coef, self.target_entropy = ent_coef, target_entropy
+        self.dual_critic, self.decay, self.global_reward = dual_critic, decay, global_reward
+        self.target_update_interval = target_update_interval
+        self.local_weight = 1.0 if dual_critic else 0.0  # w2 (eq. 12); w1 = 1 - w2
+        self.log_ent_coef: th.Tensor | None = None
+        self.ent_coef_optimizer: th.optim.Optimizer | None = None
+        super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, buffer_size=buffer_size,
+                         learning_starts=learning_starts, batch_size=batch_size, tau=tau, gamma=gamma,
+                         train_freq=train_freq, gradient_steps=gradient_steps,
+                         stats_window_size=stats_window_size, tensorboard_log=tensorboard_log, verbose=verbose,
+                         seed=seed, device=device, sde_support=False, _init_setup_model=_init_setup_model)
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        if self.target_entropy == "auto":
+            self.target_entropy = -float(np.prod(self.action_space.shape))
+        self.target_entropy = float(self.target_entropy)
+        if isinstance(self.ent_coef, str):
+            if not self.ent_coef.startswith("auto"):
+                raise ValueError(f"ent_coef must be a float, 'auto' or 'auto_<init>', got {self.ent_coef!r}")
+            init = float(self.ent_coef.split("_")[1]) if "_" in self.ent_coef else 1.0
+            self.log_ent_coef = th.log(th.full((1,), init, device=self.device)).requires_grad_(True)
+            self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.lr_schedule(1))
+        else:
+            self.ent_coef_tensor = th.tensor(float(self.ent_coef), device=self.device)
+
+    @property
+    def global_weight(self) -> float:
+        """w1 = 1 - w2 (eq. 12)."""
+        return 1.0 - self.local_weight
+
+    def _alpha(self, log_prob: th.Tensor) -> tuple[th.Tensor, th.Tensor | None]:
+        """The temperature, and its loss when it is learned (SAC's automatic entropy adjustment)."""
+        if self.log_ent_coef is None:
+            return self.ent_coef_tensor, None
+        loss = -(self.log_ent_coef * (log_prob.detach() + self.target_entropy)).mean()
+        return self.log_ent_coef.detach().exp(), loss
+
+    def train(self, gradient_steps: int, batch_size: int = 128) -> None:
+        """``gradient_steps`` updates of eqs. 9-16 on joint batches of ``batch_size`` (time, copy) samples."""
+        self.policy.set_training_mode(True)
+        p = self.policy
+        optimizers = [p.actor_optimizer, p.critic_optimizer] + ([self.ent_coef_optimizer] if self.ent_coef_optimizer
+                                                                 else [])
+        self._update_learning_rate(optimizers)
+        logs: dict[str, list[float]] = {k: [] for k in ("actor_loss", "local_critic_loss", "global_critic_loss",
+                                                        "ent_coef", "ent_coef_loss")}
+        for step in range(gradient_steps):
+            data: MultiAgentReplayBufferSamples = self.replay_buffer.sample(batch_size)  # type: ignore[union-attr]
+            obs, next_obs, actions = data.observations, data.next_observations, data.actions  # (B, N, .)
+            r_g = data.team_rewards if self.global_reward == "team" else data.rewards  # (B, N)
+            r_i, not_done = data.individual_rewards, 1.0 - data.dones  # (B, N), (B, 1)
+
+            s = p.critic_features(obs)  # (B, N, H): one encoder pass serves actor and both critics
+            s_pi = p.actor_features(obs, s)
+            a_pi, log_pi = p.actor.action_log_prob(s_pi)  # (B, N, A), (B, N)
+            alpha, ent_coef_loss = self._alpha(log_pi)
+            if ent_coef_loss is not None:
+                self.ent_coef_optimizer.zero_grad()  # type: ignore[union-attr]
+                ent_coef_loss.backward()
+                self.ent_coef_optimizer.step()  # type: ignore[union-attr]
+                logs["ent_coef_loss"].append(ent_coef_loss.item())
+
+            with th.no_grad():
+                a_next, log_next = p.actor.action_log_prob(p.actor_features(next_obs))  # a' ~ pi(.|s'_i)
+                s_next = p.target_features(next_obs)
+                # eq. 16: y_g = r_g + gamma [min_k Qbar_g^k(s'_i, a') - alpha log pi(a'_i|s'_i)]
+                q_g_next = p.global_critic_target(s_next, a_next).min(dim=0).values  # (B, N)
+                y_g = r_g + self.gamma * not_done * (q_g_next - alpha * log_next)
+                if self.dual_critic:
+                    # eq. 14: y_i = r_i + gamma [min_k Qbar_i^k(s'_i, a'_i) - alpha log pi(a'_i|s'_i)]
+                    q_i_next = p.local_critic_target(s_next, a_next).min(dim=0).values
+                    y_i = r_i + self.gamma * not_done * (q_i_next - alpha * log_next)
+
+            # eq. 15 (global) and eq. 13 (local): squared TD errors, one per twin critic
+            critic_loss = global_loss = 0.5 * sum(F.mse_loss(q, y_g) for q in p.global_critic(s, actions))
+            if self.dual_critic:  # plain MAGAC: the local critic is neither trained nor used
+                local_loss = 0.5 * sum(F.mse_loss(q, y_i) for q in p.local_critic(s, actions))
+                critic_loss = global_loss + local_loss
+                logs["local_critic_loss"].append(local_loss.item())
+            p.critic_optimizer.zero_grad()
+            critic_loss.backward()
+            p.critic_optimizer.step()
+
+            # eqs. 9-11: actor loss = alpha log pi(a_i|s_i) - (w1 Q_g(s_i, a) + w2 Q_i(s_i, a_i)), a ~ pi
+            s_c = s.detach()
+            with p.frozen_critics():  # the gradient flows through the actions only
+                q_pi = self.global_weight * p.global_critic(s_c, a_pi).min(dim=0).values  # (B, N)
+                if self.dual_critic:
+                    q_pi = q_pi + self.local_weight * p.local_critic(s_c, a_pi).min(dim=0).values
+                actor_loss = (alpha * log_pi - q_pi).mean()
+                p.actor_optimizer.zero_grad()
+                actor_loss.backward()
+            p.actor_optimizer.step()
+
+            if self.dual_critic:  # eq. 12: w2 <- w2 * decay, w1 = 1 - w2
+                self.local_weight *= self.decay
+            if step % self.target_update_interval == 0:
+                polyak_update(p.encoder.parameters(), p.encoder_target.parameters(), self.tau)
+                polyak_update(p.global_critic.parameters(), p.global_critic_target.parameters(), self.tau)
+                if self.dual_critic:
+                    polyak_update(p.local_critic.parameters(), p.local_critic_target.parameters(), self.tau)
+
+            logs["actor_loss"].append(actor_loss.item())
+            logs["global_critic_loss"].append(global_loss.item())
+            logs["ent_coef"].append(float(alpha))
+
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/local_weight", self.local_weight)
+        for key, values in logs.items():
+            if values:
+                self.logger.record(f"train/{key}", float(np.mean(values)))
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "ent_coef_tensor"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts = ["policy", "policy.actor_optimizer", "policy.critic_optimizer"]
+        if self.ent_coef_optimizer is not None:
+            return [*state_dicts, "ent_coef_optimizer"], ["log_ent_coef"]
+        return state_dicts, []

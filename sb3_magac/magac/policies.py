@@ -1,0 +1,235 @@
+"""``GraphPolicy``: MAGAC's actor, local critic and global critic on one graph state encoder (Figure 2)."""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.distributions import SquashedDiagGaussianDistribution
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from torch import nn
+
+from ..common.graph import GraphLayer, StateEncoder, mlp
+
+LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
+ENCODER_MODES = ("critic", "actor", "separate")
+
+
+class GraphActor(nn.Module):
+    """SAC actor on ``s_i``: a squashed Gaussian ``pi(a_i | s_i)`` (SB3's distribution)."""
+
+    def __init__(self, features_dim: int, action_dim: int, net_arch: Sequence[int],
+                 activation_fn: type[nn.Module]) -> None:
+        super().__init__()
+        self.latent = mlp(features_dim, net_arch, None, activation_fn)
+        last = net_arch[-1] if net_arch else features_dim
+        self.mu = nn.Linear(last, action_dim)
+        self.log_std = nn.Linear(last, action_dim)
+        self.dist = SquashedDiagGaussianDistribution(action_dim)
+
+    def _params(self, s: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        z = self.latent(s.reshape(-1, s.shape[-1]))  # agents as batch rows: SB3's distribution sums dim 1
+        return self.mu(z), th.clamp(self.log_std(z), LOG_STD_MIN, LOG_STD_MAX)
+
+    def forward(self, s: th.Tensor, deterministic: bool = False) -> th.Tensor:
+        """Actions ``(B, N, A)`` for states ``(B, N, H)``."""
+        mean, log_std = self._params(s)
+        return self.dist.actions_from_params(mean, log_std, deterministic=deterministic).reshape(
+            *s.shape[:-1], -1)
+
+    def action_log_prob(self, s: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Reparameterized ``a ~ pi(.|s)`` and ``log pi(a|s)``: ``(B, N, H) -> (B, N, A), (B, N)``."""
+        mean, log_std = self._params(s)
+        actions, log_prob = self.dist.log_prob_from_params(mean, log_std)
+        return actions.reshape(*s.shape[:-1], -1), log_prob.reshape(s.shape[:-1])
+
+
+class LocalCritic(nn.Module):
+    """Twin local critics ``Q_i(s_i, a_i)`` on individual rewards (eq. 13): ``-> (n_critics, B, N)``."""
+
+    def __init__(self, features_dim: int, action_dim: int, net_arch: Sequence[int],
+                 activation_fn: type[nn.Module], n_critics: int) -> None:
+        super().__init__()
+        self.q_nets = nn.ModuleList(mlp(features_dim + action_dim, net_arch, 1, activation_fn)
+                                    for _ in range(n_critics))
+
+    def forward(self, s: th.Tensor, a: th.Tensor) -> th.Tensor:
+        x = th.cat([s, a], dim=-1)
+        return th.stack([q(x).squeeze(-1) for q in self.q_nets])
+
+
+class GlobalCritic(nn.Module):
+    """Twin global critics ``Q_g(s_i, a)`` on the team reward (eq. 15).
+
+    The other agents' actions reach agent i through the graph: node j carries ``[s_j, a_j]``, embedded,
+    then ``n_layers`` graph layers (mean over the others, concat with self), then an MLP head. The
+    input size never grows with N. ``-> (n_critics, B, N)``.
+    """
+
+    def __init__(self, features_dim: int, action_dim: int, net_arch: Sequence[int],
+                 activation_fn: type[nn.Module], n_critics: int, n_layers: int, aggregation: str) -> None:
+        super().__init__()
+        width = net_arch[0] if net_arch else features_dim
+        self.nets = nn.ModuleList(
+            nn.ModuleDict({
+                "embed": mlp(features_dim + action_dim, [width], None, activation_fn),
+                "graph": nn.Sequential(*(GraphLayer(width, width, activation_fn, aggregation)
+                                         for _ in range(n_layers))),
+                "head": mlp(width, net_arch[1:], 1, activation_fn),
+            })
+            for _ in range(n_critics)
+        )
+
+    def forward(self, s: th.Tensor, a: th.Tensor) -> th.Tensor:
+        x = th.cat([s, a], dim=-1)  # (B, N, H + A): actions as node features
+        return th.stack([net["head"](net["graph"](net["embed"](x))).squeeze(-1) for net in self.nets])
+
+
+class GraphPolicy(BasePolicy):
+    """MAGAC's policy: state encoder (eq. 8 + Algorithm 1), actor, local and global twin critics, targets.
+
+    Nothing here depends on N: the agent layout (``set_agent_layout``) is runtime state, so a model
+    trained with 3 agents runs with 10 when the class observation sizes match.
+
+    ``encoder_mode`` says which loss trains the shared encoder. ``"critic"`` (default): the critic
+    losses, the actor reads detached features (the SAC-AE / DrQ pattern); ``"actor"``: the actor loss
+    only, the critics read detached features (SB3's ``share_features_extractor=True``); ``"separate"``:
+    the actor and the critics each own an encoder. Measured on cover-3 (see docs/results.md):
+    "critic" learned best, hence the default.
+
+    :param class_obs_dims: unpadded observation size per agent class (filled in from the env).
+    :param hidden_dim: width of ``h_i`` and ``s_i``.
+    :param n_graph_layers: K of Algorithm 1 (the paper: 3).
+    :param aggregation: "mean" (the paper), "max" or "sum".
+    :param net_arch: hidden sizes of the actor and critic heads.
+    :param critic_graph_layers: graph layers of the global critic's action graph.
+    """
+
+    def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, lr_schedule: Schedule,
+                 class_obs_dims: Sequence[int] | None = None, hidden_dim: int = 128, n_graph_layers: int = 3,
+                 aggregation: str = "mean", net_arch: Sequence[int] = (128, 128),
+                 activation_fn: type[nn.Module] = nn.ReLU, encoder_mode: str = "critic", n_critics: int = 2,
+                 critic_graph_layers: int = 1, optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+                 optimizer_kwargs: dict[str, Any] | None = None, use_sde: bool = False) -> None:
+        super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
+                         optimizer_kwargs=optimizer_kwargs, squash_output=True)
+        if use_sde:
+            raise ValueError("GraphPolicy does not support gSDE (use_sde=True)")
+        if encoder_mode not in ENCODER_MODES:
+            raise ValueError(f"unknown encoder_mode {encoder_mode!r}; use one of {ENCODER_MODES}")
+        obs_dim = int(np.prod(observation_space.shape))
+        self.class_obs_dims = list(class_obs_dims or [obs_dim])
+        if max(self.class_obs_dims) > obs_dim:
+            raise ValueError(f"class_obs_dims {self.class_obs_dims} exceed the observation size {obs_dim}")
+        self.hidden_dim, self.n_graph_layers, self.aggregation = hidden_dim, n_graph_layers, aggregation
+        self.net_arch, self.activation_fn, self.encoder_mode = list(net_arch), activation_fn, encoder_mode
+        self.n_critics, self.critic_graph_layers = n_critics, critic_graph_layers
+        action_dim = int(np.prod(action_space.shape))
+
+        def encoder() -> StateEncoder:
+            return StateEncoder(self.class_obs_dims, hidden_dim, n_graph_layers, activation_fn, aggregation)
+
+        self.encoder = encoder()  # the critics' (and, unless "separate", the actor's) encoder
+        self.actor_encoder = encoder() if encoder_mode == "separate" else None
+        self.actor = GraphActor(hidden_dim, action_dim, self.net_arch, activation_fn)
+        self.local_critic = LocalCritic(hidden_dim, action_dim, self.net_arch, activation_fn, n_critics)
+        self.global_critic = GlobalCritic(hidden_dim, action_dim, self.net_arch, activation_fn, n_critics,
+                                          critic_graph_layers, aggregation)
+        self.encoder_target = copy.deepcopy(self.encoder).requires_grad_(False)
+        self.local_critic_target = copy.deepcopy(self.local_critic).requires_grad_(False)
+        self.global_critic_target = copy.deepcopy(self.global_critic).requires_grad_(False)
+
+        actor_params = list(self.actor.parameters())
+        critic_params = [*self.local_critic.parameters(), *self.global_critic.parameters()]
+        if encoder_mode == "critic":
+            critic_params += list(self.encoder.parameters())
+        elif encoder_mode == "actor":
+            actor_params += list(self.encoder.parameters())
+        else:
+            actor_params += list(self.actor_encoder.parameters())
+            critic_params += list(self.encoder.parameters())
+        self.actor_optimizer = optimizer_class(actor_params, lr=lr_schedule(1), **self.optimizer_kwargs)
+        self.critic_optimizer = optimizer_class(critic_params, lr=lr_schedule(1), **self.optimizer_kwargs)
+        self.set_agent_layout([0])
+
+    # ----- layout (runtime state, never a constructor argument) -----------------------------------
+    def set_agent_layout(self, agent_classes: Sequence[int]) -> None:
+        """Tell the policy the class of each of the N agents it will see (N is not a weight)."""
+        agent_classes = [int(c) for c in agent_classes]
+        if max(agent_classes) >= len(self.class_obs_dims):
+            raise ValueError(f"agent classes {agent_classes} but the policy has {len(self.class_obs_dims)} "
+                             f"class encoder(s) (class_obs_dims={self.class_obs_dims})")
+        self.agent_classes = agent_classes
+        self.n_agents = len(agent_classes)
+        self.class_index = [th.tensor([i for i, k in enumerate(agent_classes) if k == c], dtype=th.long)
+                            for c in range(len(self.class_obs_dims))]
+
+    def joint(self, obs: th.Tensor) -> th.Tensor:
+        """Group flat slots ``(B * N, D)`` into joint samples ``(B, N, D)``."""
+        if obs.dim() == 3:
+            return obs
+        if obs.shape[0] % self.n_agents:
+            raise ValueError(f"{obs.shape[0]} observations are not a whole number of groups of "
+                             f"{self.n_agents} agents; pass (n_envs * N, D) or (N, D)")
+        return obs.reshape(-1, self.n_agents, obs.shape[-1])
+
+    # ----- features ------------------------------------------------------------------------------
+    def critic_features(self, obs: th.Tensor) -> th.Tensor:
+        """``s`` for the critics, ``(B, N, D) -> (B, N, H)``; carries a gradient only in "critic"/"separate"."""
+        s = self.encoder(obs, self.class_index)
+        return s.detach() if self.encoder_mode == "actor" else s
+
+    def actor_features(self, obs: th.Tensor, critic_s: th.Tensor | None = None) -> th.Tensor:
+        """``s`` for the actor, reusing the critics' encoder pass ``critic_s`` when the encoder is shared."""
+        if self.actor_encoder is not None:
+            return self.actor_encoder(obs, self.class_index)
+        if critic_s is None:
+            critic_s = self.encoder(obs, self.class_index)
+        return critic_s.detach() if self.encoder_mode == "critic" else critic_s
+
+    @contextlib.contextmanager
+    def frozen_critics(self) -> Iterator[None]:
+        """No weight gradients for the critics inside (the actor loss needs only ``dQ/da``)."""
+        params = [q for q in [*self.local_critic.parameters(), *self.global_critic.parameters()] if q.requires_grad]
+        for q in params:
+            q.requires_grad_(False)
+        try:
+            yield
+        finally:
+            for q in params:
+                q.requires_grad_(True)
+
+    def target_features(self, obs: th.Tensor) -> th.Tensor:
+        return self.encoder_target(obs, self.class_index)
+
+    # ----- SB3 policy API ------------------------------------------------------------------------
+    def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self._predict(obs, deterministic=deterministic)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        obs = self.joint(observation)  # (B, N, D)
+        s = self.actor_features(obs) if self.actor_encoder is not None else self.encoder(obs, self.class_index)
+        return self.actor(s, deterministic=deterministic).reshape(-1, self.actor.mu.out_features)
+
+    def set_training_mode(self, mode: bool) -> None:
+        for m in (self.encoder, self.actor, self.local_critic, self.global_critic, self.actor_encoder):
+            if m is not None:
+                m.train(mode)
+        self.training = mode
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(class_obs_dims=self.class_obs_dims, hidden_dim=self.hidden_dim,
+                    n_graph_layers=self.n_graph_layers, aggregation=self.aggregation, net_arch=self.net_arch,
+                    activation_fn=self.activation_fn, encoder_mode=self.encoder_mode, n_critics=self.n_critics,
+                    critic_graph_layers=self.critic_graph_layers, optimizer_class=self.optimizer_class,
+                    optimizer_kwargs=self.optimizer_kwargs)
+        return data
+
+

@@ -1,0 +1,189 @@
+"""MAGAC and GraphPolicy: the paper's equations, the graph's invariances, and SB3 behaviour."""
+
+from __future__ import annotations
+
+import copy
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch as th
+from sb3_magac.wrappers import make_vec_env
+
+from sb3_magac import MAGAC
+from sb3_magac.common.buffers import MultiAgentReplayBufferSamples
+from sb3_magac.common.graph import aggregate_others
+
+SMALL = {"hidden_dim": 32, "net_arch": [32, 32]}
+PO = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}  # fixed-size observations for any N
+
+
+def small_model(env_id: str = "cover-3", n_envs: int = 1, **kwargs) -> MAGAC:
+    kwargs.setdefault("policy_kwargs", dict(SMALL))
+    env_kwargs = kwargs.pop("env_kwargs", {})
+    return MAGAC("GraphPolicy", make_vec_env(env_id, n_envs=n_envs, seed=0, **env_kwargs), seed=0,
+                 learning_starts=kwargs.pop("learning_starts", 100), **kwargs)
+
+
+@pytest.mark.parametrize("how", ["mean", "sum", "max"])
+def test_aggregate_others_matches_brute_force(how: str) -> None:
+    m = th.randn(4, 5, 3)
+    got = aggregate_others(m, how)
+    for i in range(5):
+        others = th.cat([m[:, :i], m[:, i + 1:]], dim=1)
+        want = {"mean": others.mean(1), "sum": others.sum(1), "max": others.max(1).values}[how]
+        assert th.allclose(got[:, i], want, atol=1e-6)
+    assert th.equal(aggregate_others(m[:, :1], how), th.zeros_like(m[:, :1]))
+
+
+@pytest.mark.parametrize("aggregation", ["mean", "max"])
+def test_permutation_equivariance(aggregation: str) -> None:
+    model = small_model(policy_kwargs={**SMALL, "aggregation": aggregation})
+    obs = np.random.default_rng(0).normal(scale=3.0, size=(2 * 3, model.observation_space.shape[0])).astype(np.float32)
+    perm = np.array([2, 0, 1])
+    act, _ = model.predict(obs, deterministic=True)
+    permuted = obs.reshape(2, 3, -1)[:, perm].reshape(6, -1)
+    act_p, _ = model.predict(permuted, deterministic=True)
+    np.testing.assert_allclose(act_p.reshape(2, 3, -1), act.reshape(2, 3, -1)[:, perm], atol=1e-5)
+    assert np.abs(act[0] - act[1]).max() > 1e-4  # the agents really act differently
+
+
+def test_size_independent_parameters_and_transfer() -> None:
+    counts = [sum(p.numel() for p in small_model(f"cover-{n}", env_kwargs=PO).policy.parameters()) for n in (3, 10)]
+    assert counts[0] == counts[1]
+    model = small_model("cover-3", env_kwargs=PO)
+    model.learn(300)
+    big = make_vec_env("cover-6", n_envs=2, seed=1, **PO)
+    model.set_env(big)
+    obs = big.reset()
+    actions, _ = model.predict(obs, deterministic=True)
+    assert actions.shape == (12, 5)
+    _, _, dones, _ = big.step(actions)
+    model.learn(60, reset_num_timesteps=False)  # and it keeps training at N = 6
+
+
+def test_set_env_refuses_other_observation_sizes() -> None:
+    model = small_model("cover-3")
+    with pytest.raises(ValueError, match=r"\[24\].*\[18\]"):
+        model.set_env(make_vec_env("cover-4"))
+
+
+@pytest.mark.parametrize("maker", ["gym", "parallel", "supersuit"])
+def test_env_without_layout_is_refused(maker: str) -> None:
+    import gymnasium as gym
+
+    if maker == "gym":
+        env = gym.make("Pendulum-v1")
+    elif maker == "parallel":
+        from mpe2 import simple_spread_v3
+
+        env = simple_spread_v3.parallel_env(continuous_actions=True)
+    else:
+        import supersuit as ss
+        from mpe2 import simple_spread_v3
+
+        env = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(
+            simple_spread_v3.parallel_env(continuous_actions=True)), 1, base_class="stable_baselines3")
+    with pytest.raises(TypeError, match="make_vec_env"):
+        MAGAC("GraphPolicy", env)
+
+
+def fixed_batch(model: MAGAC, batch: int = 8) -> MultiAgentReplayBufferSamples:
+    g = th.Generator().manual_seed(1)
+    n, d = model.num_agents, model.observation_space.shape[0]
+    return MultiAgentReplayBufferSamples(
+        observations=th.randn(batch, n, d, generator=g), actions=th.rand(batch, n, 5, generator=g) * 2 - 1,
+        next_observations=th.randn(batch, n, d, generator=g),
+        dones=(th.rand(batch, 1, generator=g) < 0.3).float(), rewards=th.randn(batch, n, generator=g),
+        team_rewards=th.randn(batch, n, generator=g), individual_rewards=th.randn(batch, n, generator=g))
+
+
+@pytest.mark.parametrize("dual", [True, False])
+def test_train_losses_are_the_papers_equations(dual: bool) -> None:
+    model = small_model(dual_critic=dual, ent_coef=0.05, gamma=0.9)
+    model.learn(110)  # sets up the logger; learning_starts=100 -> at most a few updates
+    data = fixed_batch(model)
+    model.replay_buffer.sample = lambda *a, **k: data  # type: ignore[method-assign]
+    pre = copy.deepcopy(model.policy)
+    w2 = model.local_weight
+    th.manual_seed(123)
+    model.train(gradient_steps=1, batch_size=8)
+    logged = model.logger.name_to_value
+    post, alpha, gamma = model.policy, 0.05, 0.9
+    th.manual_seed(123)
+    with th.no_grad():
+        s = pre.encoder(data.observations)
+        a_pi, log_pi = pre.actor.action_log_prob(s)  # first draw: the actor at s
+        a_next, log_next = pre.actor.action_log_prob(pre.encoder(data.next_observations))  # second: at s'
+        s_next = pre.encoder_target(data.next_observations)
+        mask = 1 - data.dones
+
+        def loss(critic, target, r):
+            y = r + gamma * mask * (target(s_next, a_next).min(0).values - alpha * log_next)  # eqs. 14 / 16
+            return sum(0.5 * ((q - y) ** 2).mean() for q in critic(s, data.actions))  # eqs. 13 / 15
+
+        want_g = loss(pre.global_critic, pre.global_critic_target, data.team_rewards)
+        want_i = loss(pre.local_critic, pre.local_critic_target, data.individual_rewards)
+        q = (1 - w2) * post.global_critic(s, a_pi).min(0).values  # eqs. 10-11, after the critic step
+        if dual:
+            q = q + w2 * post.local_critic(s, a_pi).min(0).values  # eq. 9
+        want_actor = (alpha * log_pi - q).mean()
+    assert logged["train/global_critic_loss"] == pytest.approx(want_g.item(), rel=1e-5)
+    assert logged["train/actor_loss"] == pytest.approx(want_actor.item(), rel=1e-5, abs=1e-6)
+    if dual:
+        assert logged["train/local_critic_loss"] == pytest.approx(want_i.item(), rel=1e-5)
+
+
+def test_local_weight_follows_eq12_and_plain_magac_leaves_local_critic_alone() -> None:
+    model = small_model(dual_critic=True, decay=0.97)
+    model.learn(110)
+    w2 = 1.0 * model.local_weight
+    for _ in range(100):
+        model.train(gradient_steps=1, batch_size=16)
+        w2 *= 0.97
+        assert model.local_weight == w2
+        assert model.global_weight == 1.0 - w2
+        assert model.logger.name_to_value["train/local_weight"] == w2
+    assert w2 < 0.97 ** 100 * 1.000001
+
+    plain = small_model(dual_critic=False)
+    before = [p.detach().clone() for p in plain.policy.local_critic.parameters()]
+    plain.learn(400)
+    assert plain._n_updates > 0 and plain.local_weight == 0.0
+    for p, b in zip(plain.policy.local_critic.parameters(), before):
+        assert p.grad is None and th.equal(p, b)
+
+
+def test_save_load_in_fresh_process(tmp_path) -> None:
+    model = small_model(dual_critic=True)
+    model.learn(300)
+    obs = make_vec_env("cover-3", n_envs=2, seed=5).reset()
+    np.save(tmp_path / "obs.npy", obs)
+    np.save(tmp_path / "act.npy", model.predict(obs, deterministic=True)[0])
+    th.save({k: v.clone() for k, v in model.policy.state_dict().items()}, tmp_path / "params.pt")
+    model.save(tmp_path / "model.zip")
+    script = f"""
+import numpy as np, torch as th
+from sb3_magac import MAGAC
+from sb3_magac.wrappers import make_vec_env
+m = MAGAC.load(r"{tmp_path / 'model.zip'}", env=make_vec_env("cover-3", n_envs=2))
+want = th.load(r"{tmp_path / 'params.pt'}")
+got = m.policy.state_dict()
+assert set(got) == set(want) and all(th.equal(got[k], want[k]) for k in want), "parameters differ"
+act = m.predict(np.load(r"{tmp_path / 'obs.npy'}"), deterministic=True)[0]
+assert np.array_equal(act, np.load(r"{tmp_path / 'act.npy'}")), "actions differ"
+assert m.dual_critic and m.local_weight < 1.0
+print("ok")
+"""
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and "ok" in out.stdout, out.stderr
+
+
+def test_seed_gives_reproducible_runs() -> None:
+    params = []
+    for _ in range(2):
+        model = small_model(dual_critic=True)
+        model.learn(300)
+        params.append(th.nn.utils.parameters_to_vector(model.policy.parameters()).detach())
+    assert th.equal(params[0], params[1])

@@ -1,0 +1,196 @@
+"""The scenario registry: env ids -> wrapped mpe2 ParallelEnvs -> ``MultiAgentVecEnv``.
+
+| id            | mpe2 env              | team reward (global critic)      | individual reward (local) | score     |
+|---------------|-----------------------|----------------------------------|---------------------------|-----------|
+| ``cover-N``   | simple_spread_v3(N)   | ``scenario.global_reward``       | ``scenario.reward(agent)`` | team+ind. |
+| ``formation-N``| simple_formation_v1(N)| the shared reward               | 0                          | team      |
+| ``tag-PvQ``   | simple_tag_v3(Q, P)   | the predator's mpe2 reward       | +10 per contact of its own | team      |
+
+(DESIGN.md, "The scenarios and the score".) Any other mpe2 module name (``"simple_line_v1"``) takes
+the generic path: team = the agent's own mpe2 reward, individual = 0, score = the sum of rewards.
+Defaults: continuous actions, 25-step episodes.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import inspect
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+import supersuit as ss
+from pettingzoo.utils.env import ParallelEnv
+from pettingzoo.utils.wrappers import BaseParallelWrapper
+
+from .scripted import PREY_POLICIES, ScriptedAgents
+from .vec_env import MultiAgentVecEnv
+
+
+class Split(NamedTuple):
+    """Per learning agent, after one step: the rewards the critics learn and what the agent scores."""
+
+    team: dict[str, float]  # the global critic's reward
+    individual: dict[str, float]  # the local critic's reward
+    score: dict[str, float]  # this agent-step's share of the episode score
+    reward: dict[str, float]  # the reward the VecEnv returns (what a single-agent learner maximizes)
+
+
+SplitFn = Callable[[ParallelEnv, list[str], dict[str, float]], Split]
+
+
+def _agent(world: Any, name: str) -> Any:
+    return next(a for a in world.agents if a.name == name)
+
+
+def split_cover(env: ParallelEnv, agents: list[str], rewards: dict[str, float]) -> Split:
+    """simple_spread: team = ``global_reward`` (minus the summed nearest-agent distances), individual =
+    ``reward(agent)`` (minus its collisions); each agent-step scores team + individual."""
+    base = env.unwrapped
+    team = float(base.scenario.global_reward(base.world))
+    ind = {a: float(base.scenario.reward(_agent(base.world, a), base.world)) for a in agents}
+    score = {a: team + ind[a] for a in agents}
+    return Split({a: team for a in agents}, ind, score, score)
+
+
+def split_shared(env: ParallelEnv, agents: list[str], rewards: dict[str, float]) -> Split:
+    """Team = the agent's own mpe2 reward, no individual reward, score = reward.
+
+    simple_formation (``formation-N``) is built by mpe2 with ``local_ratio=0``, so each agent's reward
+    *is* the shared ``global_reward`` (not recomputed: it runs a Hungarian matching). Any other mpe2 env
+    (the generic path) is split this way too."""
+    team = {a: float(rewards[a]) for a in agents}
+    return Split(team, {a: 0.0 for a in agents}, team, team)
+
+
+def split_tag(env: ParallelEnv, agents: list[str], rewards: dict[str, float]) -> Split:
+    """simple_tag: a predator's mpe2 reward (+10 for every predator-prey contact) is the team reward;
+    its individual reward is +10 for each of its own contacts; only predators score. A learning prey
+    gets its own mpe2 reward as both team and individual reward."""
+    base = env.unwrapped
+    world, scenario = base.world, base.scenario
+    prey = scenario.good_agents(world)
+    team, ind, score = {}, {}, {}
+    for a in agents:
+        agent = _agent(world, a)
+        team[a] = float(rewards[a])
+        if agent.adversary:
+            ind[a] = 10.0 * sum(scenario.is_collision(p, agent) for p in prey)
+            score[a] = team[a]
+        else:
+            ind[a], score[a] = team[a], 0.0
+    return Split(team, ind, score, team)
+
+
+class RewardSplit(BaseParallelWrapper):
+    """Adds ``team_reward``, ``individual_reward``, ``score`` and ``env_reward`` (mpe2's own reward) to
+    each agent's info. The reward it returns is the agent's learning reward: its per-step ``score``
+    (team + individual on cover), or, for agents that do not score (a learning prey), its mpe2 reward.
+
+    :param agent_obs_dims: unpadded observation size per agent (read by ``MultiAgentVecEnv``).
+    """
+
+    def __init__(self, env: ParallelEnv, split: SplitFn, agent_obs_dims: dict[str, int]) -> None:
+        super().__init__(env)
+        self.split = split
+        self.agent_obs_dims = dict(agent_obs_dims)
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        obs, rewards, terms, truncs, infos = self.env.step(actions)
+        split = self.split(self.env, list(rewards), rewards)
+        for a in rewards:
+            infos[a] = {**infos.get(a, {}), "team_reward": split.team[a], "individual_reward": split.individual[a],
+                        "score": split.score[a], "env_reward": float(rewards[a])}
+        return obs, split.reward, terms, truncs, infos
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """How an env id maps onto mpe2: the module, fixed kwargs, and the reward split."""
+
+    module: str
+    fixed: dict[str, Any]
+    split: SplitFn
+
+
+WRAPPER_KWARGS = {"prey": "tag only: 'random' (default), 'flee' or 'learn'"}
+FAMILIES = ("cover-N", "formation-N", "tag-PvQ", "<any mpe2 module, e.g. simple_line_v1>")
+
+
+def _mpe2_modules() -> list[str]:
+    from mpe2.all_modules import mpe_environments
+
+    return sorted(name.split("/")[-1] for name in mpe_environments)
+
+
+def parse_env_id(env_id: str) -> ScenarioSpec:
+    """``cover-3`` / ``formation-10`` / ``tag-3v1`` / an mpe2 module name -> its ``ScenarioSpec``."""
+    if m := re.fullmatch(r"cover-(\d+)", env_id):
+        return ScenarioSpec("simple_spread_v3", {"N": int(m[1])}, split_cover)
+    if m := re.fullmatch(r"formation-(\d+)", env_id):
+        return ScenarioSpec("simple_formation_v1", {"N": int(m[1])}, split_shared)
+    if m := re.fullmatch(r"tag-(\d+)v(\d+)", env_id):
+        p, q = int(m[1]), int(m[2])
+        return ScenarioSpec("simple_tag_v3", {"num_adversaries": p, "num_good": q,
+                                              "num_obstacles": 3 if (p, q) == (6, 2) else 2}, split_tag)
+    modules = _mpe2_modules()
+    name = env_id.removeprefix("mpe2.")
+    if name in modules:
+        return ScenarioSpec(name, {}, split_shared)
+    raise ValueError(f"unknown env id {env_id!r}: use one of {', '.join(FAMILIES)}; "
+                     f"mpe2 modules: {', '.join(modules)}")
+
+
+def _env_module(spec: ScenarioSpec) -> Any:
+    return importlib.import_module(f"mpe2.{spec.module}")
+
+
+def valid_kwargs(env_id: str) -> list[str]:
+    """The keyword arguments ``env_id`` accepts (mpe2's, less those the id fixes, plus ours)."""
+    spec = parse_env_id(env_id)
+    params = inspect.signature(_env_module(spec).raw_env.__init__).parameters
+    own = [k for k in params if k != "self" and (k not in spec.fixed or k == "num_obstacles")]
+    extra = ["prey"] if spec.split is split_tag else []
+    return sorted(set(own) | set(extra))
+
+
+def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
+    """One wrapped ParallelEnv for ``env_id``: scripted prey removed, observations padded to one size
+    where classes differ (supersuit), reward split attached. ``parallel_api_test`` passes on it."""
+    spec = parse_env_id(env_id)
+    allowed = valid_kwargs(env_id)
+    unknown = sorted(set(env_kwargs) - set(allowed))
+    if unknown:
+        raise ValueError(f"unknown kwarg(s) {unknown} for env {env_id!r}; valid: {', '.join(allowed)}")
+    kwargs = {"continuous_actions": True, "max_cycles": 25, **spec.fixed, **env_kwargs}
+    prey = kwargs.pop("prey", "random")
+    env = _env_module(spec).parallel_env(**kwargs)
+    if spec.split is split_tag and prey != "learn":
+        if prey not in PREY_POLICIES:
+            raise ValueError(f"unknown prey {prey!r}; use one of {sorted(PREY_POLICIES)} or 'learn'")
+        preys = [a for a in env.possible_agents if not a.startswith("adversary")]
+        env = ScriptedAgents(env, {a: PREY_POLICIES[prey](env.action_space(a)) for a in preys})
+    dims = {a: int(np.prod(env.observation_space(a).shape)) for a in env.possible_agents}
+    if len(set(dims.values())) > 1:  # classes see different amounts: supersuit pads with zeros at the end
+        env = ss.pad_observations_v0(env)
+    if len({env.action_space(a).shape for a in env.possible_agents}) > 1:
+        env = ss.pad_action_space_v0(env)
+    return RewardSplit(env, spec.split, dims)
+
+
+def make_vec_env(env_id: str, n_envs: int = 1, seed: int | None = None, n_procs: int = 0,
+                 **env_kwargs: Any) -> MultiAgentVecEnv:
+    """``n_envs`` copies of ``env_id`` as one SB3 VecEnv of ``n_envs * N`` slots.
+
+    :param seed: copy ``e`` is reset with ``seed + e`` at the first ``reset()``.
+    :param n_procs: run the copies in that many subprocesses (0: in this process).
+    :param env_kwargs: mpe2 kwargs (e.g. ``num_agent_neighbors``, ``local_ratio``) and ``prey`` for tag.
+    """
+    venv = MultiAgentVecEnv(functools.partial(make_parallel_env, env_id, **env_kwargs), n_envs, n_procs=n_procs)
+    venv.env_id = env_id
+    if seed is not None:
+        venv.seed(seed)
+    return venv

@@ -1,0 +1,1 @@
+"""Hyperparameter YAMLs, one file per algorithm, keyed by env id (read with ``importlib.resources``)."""
