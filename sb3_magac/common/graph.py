@@ -99,15 +99,32 @@ class GraphStateEncoder(nn.Module):
         return h
 
 
+def orthogonal_init(module: nn.Module, gain: float = 2**0.5) -> None:
+    """Orthogonal weights (``gain`` sqrt(2) for ReLU), zero biases, on every Linear inside ``module``.
+
+    PyTorch's default Linear init shrinks the signal by about 6x per ReLU layer; through the 1 + K layers
+    of the state encoder (K = 3) the features of different agents became almost equal and MAGAC learned
+    slower than a plain MLP (measured on cover-3, see docs/results.md). Orthogonal init keeps their scale.
+    """
+    for m in module.modules():
+        if isinstance(m, nn.Linear):
+            nn.init.orthogonal_(m.weight, gain=gain)
+            nn.init.zeros_(m.bias)
+
+
 class StateEncoder(nn.Module):
     """Figure 2's front end: observation encoder (eq. 8) then graph state encoder (Algorithm 1)."""
 
     def __init__(self, class_obs_dims: Sequence[int], hidden_dim: int, n_graph_layers: int,
-                 activation_fn: type[nn.Module], aggregation: str) -> None:
+                 activation_fn: type[nn.Module], aggregation: str, init: str = "orthogonal") -> None:
         super().__init__()
         self.obs_encoder = ObservationEncoder(class_obs_dims, hidden_dim, activation_fn)
         self.graph = GraphStateEncoder(hidden_dim, n_graph_layers, activation_fn, aggregation)
         self.features_dim = hidden_dim
+        if init == "orthogonal":
+            orthogonal_init(self)
+        elif init != "default":
+            raise ValueError(f"unknown init {init!r}; use 'orthogonal' or 'default'")
 
     def forward(self, obs: th.Tensor, class_index: Sequence[th.Tensor] | None = None) -> th.Tensor:
         return self.graph(self.obs_encoder(obs, class_index))

@@ -1,0 +1,104 @@
+"""MAGAC inside Stable-Baselines3: learn, callbacks, predict, evaluation, parameters, buffers, logging."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.evaluation import evaluate_policy
+
+from sb3_magac import MAGAC, MultiAgentReplayBuffer
+from sb3_magac.wrappers import make_vec_env
+
+SMALL = {"hidden_dim": 32, "net_arch": [32, 32]}
+
+
+def model_on(env_id: str = "cover-3", n_envs: int = 2, **kwargs) -> MAGAC:
+    return MAGAC("GraphPolicy", make_vec_env(env_id, n_envs=n_envs, seed=0), seed=0, learning_starts=60,
+                 policy_kwargs=dict(SMALL), **kwargs)
+
+
+def test_learn_with_callbacks_progress_bar_and_tensorboard(tmp_path) -> None:
+    model = model_on(tensorboard_log=str(tmp_path / "tb"), dual_critic=True)
+    eval_cb = EvalCallback(make_vec_env("cover-3", n_envs=2, seed=9), n_eval_episodes=6, eval_freq=50,
+                           best_model_save_path=str(tmp_path / "best"), log_path=str(tmp_path / "eval"))
+    ckpt = CheckpointCallback(save_freq=100, save_path=str(tmp_path / "ckpt"), name_prefix="magac")
+    model.learn(900, callback=[eval_cb, ckpt], log_interval=2, tb_log_name="run", progress_bar=True)
+    assert model.num_timesteps >= 900 and model._n_updates > 0
+    assert (tmp_path / "best" / "best_model.zip").exists()
+    evals = np.load(tmp_path / "eval" / "evaluations.npz")
+    assert evals["results"].shape[0] >= 2 and np.all(evals["results"] < 0)  # cover scores are negative
+    assert sorted(p.name for p in (tmp_path / "ckpt").iterdir())[0].startswith("magac_")
+    events = list((tmp_path / "tb").rglob("events.out.tfevents.*"))
+    assert events and events[0].stat().st_size > 0
+    for key in ("train/actor_loss", "train/local_critic_loss", "train/global_critic_loss", "train/ent_coef",
+                "train/local_weight"):
+        assert key in model.logger.name_to_value
+    assert len(model.ep_info_buffer) > 0 and all(ep["l"] == 25 for ep in model.ep_info_buffer)
+    # one entry per env episode, not one per slot: 900 agent-steps = 150 vec steps of 2 copies = 12 episodes
+    assert len(model.ep_info_buffer) == 2 * (900 // 6 // 25)
+
+
+def test_predict_shapes() -> None:
+    model = model_on(n_envs=3)
+    obs = model.env.reset()
+    assert obs.shape == (9, 18)
+    actions, state = model.predict(obs, deterministic=True)
+    assert actions.shape == (9, 5) and state is None
+    assert np.all((actions >= 0) & (actions <= 1))  # unscaled to mpe2's Box(0, 1)
+    one, _ = model.predict(obs[:3], deterministic=True)  # one env's (N, D)
+    np.testing.assert_allclose(one, actions[:3], atol=1e-6)
+    with pytest.raises(ValueError, match="whole number"):
+        model.predict(obs[:4])
+
+
+def test_evaluate_policy_reports_episode_scores() -> None:
+    model = model_on()
+    env = make_vec_env("cover-3", n_envs=2, seed=3)
+    rewards, lengths = evaluate_policy(model, env, n_eval_episodes=12, return_episode_rewards=True)
+    assert len(rewards) == 12 and set(lengths) == {25}
+    assert -1000 < np.mean(rewards) < 0
+
+
+def test_get_and_set_parameters_roundtrip() -> None:
+    a, b = model_on(), model_on()
+    b.policy.actor.mu.weight.data.add_(1.0)
+    obs = a.env.reset()
+    assert not np.allclose(a.predict(obs, deterministic=True)[0], b.predict(obs, deterministic=True)[0])
+    b.set_parameters(a.get_parameters())
+    np.testing.assert_array_equal(a.predict(obs, deterministic=True)[0], b.predict(obs, deterministic=True)[0])
+    assert set(a.get_parameters()) == {"policy", "policy.actor_optimizer", "policy.critic_optimizer"}
+
+
+def test_auto_entropy_learns_the_temperature(tmp_path) -> None:
+    model = model_on(ent_coef="auto_0.5")
+    model.learn(600)
+    alpha = model.logger.name_to_value["train/ent_coef"]
+    assert 0 < alpha < 0.5  # moved from its initial value
+    model.save(tmp_path / "auto.zip")
+    loaded = MAGAC.load(tmp_path / "auto.zip", env=make_vec_env("cover-3", n_envs=2))
+    assert th.equal(loaded.log_ent_coef, model.log_ent_coef)
+
+
+def test_replay_buffer_is_joint_and_saves(tmp_path) -> None:
+    model = model_on(dual_critic=True)
+    model.learn(300)
+    buf = model.replay_buffer
+    assert isinstance(buf, MultiAgentReplayBuffer) and buf.n_agents == 3 and buf.n_copies == 2
+    batch = buf.sample(16)
+    assert batch.observations.shape == (16, 3, 18) and batch.actions.shape == (16, 3, 5)
+    assert batch.dones.shape == (16, 1) and batch.team_rewards.shape == (16, 3)
+    assert float(batch.actions.abs().max()) <= 1.0
+    # every episode ends by the step limit: stored as timeouts, so no sample is terminal
+    assert buf.timeouts[: buf.pos].sum() > 0 and float(batch.dones.sum()) == 0.0
+    rows = buf.buffer_size * buf.n_copies * buf.n_agents
+    assert buf.nbytes() == pytest.approx(rows * (4 * (2 * 18 + 5 + 3) + 8 / 3), rel=1e-6)
+    # team reward is shared on cover: equal across the agents of a sample
+    assert np.allclose(buf.team_rewards[: buf.pos], buf.team_rewards[: buf.pos, :, :1])
+    model.save_replay_buffer(tmp_path / "buf.pkl")
+    other = model_on(dual_critic=True)
+    other.load_replay_buffer(tmp_path / "buf.pkl")
+    assert other.replay_buffer.pos == buf.pos
+    np.testing.assert_array_equal(other.replay_buffer.observations, buf.observations)
+    other.learn(60)  # and it trains from the loaded buffer
