@@ -49,11 +49,18 @@ def test_permutation_equivariance(aggregation: str) -> None:
     assert np.abs(act[0] - act[1]).max() > 1e-4  # the agents really act differently
 
 
-def test_size_independent_parameters_and_transfer() -> None:
+def test_size_independent_parameters_and_transfer(tmp_path) -> None:
     counts = [sum(p.numel() for p in small_model(f"cover-{n}", env_kwargs=PO).policy.parameters()) for n in (3, 10)]
     assert counts[0] == counts[1]
     model = small_model("cover-3", env_kwargs=PO)
     model.learn(300)
+    model.save(tmp_path / "c3.zip")
+    loaded = MAGAC.load(tmp_path / "c3.zip", env=make_vec_env("cover-6", n_envs=2, seed=1, **PO))
+    assert loaded.num_agents == 6 and loaded.replay_buffer.n_agents == 6
+    obs6 = loaded.env.reset()
+    a6, _ = loaded.predict(obs6, deterministic=True)
+    assert a6.shape == (12, 5)
+    loaded.learn(60)  # trains at N = 6 from the zip
     big = make_vec_env("cover-6", n_envs=2, seed=1, **PO)
     model.set_env(big)
     obs = big.reset()

@@ -70,28 +70,38 @@ class ObservationEncoder(nn.Module):
 
 
 class GraphLayer(nn.Module):
-    """One iteration of Algorithm 1: ``h_i <- sigma(W_f [h_i, AGG_{j != i} W_v h_j])``."""
+    """One iteration of Algorithm 1: ``h_i <- sigma(W_f [h_i, AGG_{j != i} W_v h_j])``.
 
-    def __init__(self, in_dim: int, out_dim: int, activation_fn: type[nn.Module], aggregation: str) -> None:
+    With ``residual=True`` the layer adds its input back, ``h_i <- h_i + sigma(...)``, so an agent's own
+    encoding survives K rounds of averaging with the others (an option; off by default, as in the paper).
+    """
+
+    def __init__(self, in_dim: int, out_dim: int, activation_fn: type[nn.Module], aggregation: str,
+                 residual: bool = False) -> None:
         super().__init__()
         if aggregation not in AGGREGATIONS:
             raise ValueError(f"unknown aggregation {aggregation!r}; use one of {AGGREGATIONS}")
+        if residual and in_dim != out_dim:
+            raise ValueError("a residual graph layer needs in_dim == out_dim")
         self.W_v = nn.Linear(in_dim, in_dim)
         self.W_f = nn.Linear(2 * in_dim, out_dim)
         self.act = activation_fn()
-        self.aggregation = aggregation
+        self.aggregation, self.residual = aggregation, residual
 
     def forward(self, h: th.Tensor) -> th.Tensor:
         agg = aggregate_others(self.W_v(h), self.aggregation)  # (B, N, H)
-        return self.act(self.W_f(th.cat([h, agg], dim=-1)))
+        out = self.act(self.W_f(th.cat([h, agg], dim=-1)))
+        return h + out if self.residual else out
 
 
 class GraphStateEncoder(nn.Module):
     """Algorithm 1: K graph layers over the agents' encodings; ``s_i = h_i^K``. ``(B, N, H) -> (B, N, H)``."""
 
-    def __init__(self, dim: int, n_layers: int, activation_fn: type[nn.Module], aggregation: str) -> None:
+    def __init__(self, dim: int, n_layers: int, activation_fn: type[nn.Module], aggregation: str,
+                 residual: bool = False) -> None:
         super().__init__()
-        self.layers = nn.ModuleList(GraphLayer(dim, dim, activation_fn, aggregation) for _ in range(n_layers))
+        self.layers = nn.ModuleList(GraphLayer(dim, dim, activation_fn, aggregation, residual)
+                                    for _ in range(n_layers))
 
     def forward(self, h: th.Tensor) -> th.Tensor:
         for layer in self.layers:
@@ -116,10 +126,11 @@ class StateEncoder(nn.Module):
     """Figure 2's front end: observation encoder (eq. 8) then graph state encoder (Algorithm 1)."""
 
     def __init__(self, class_obs_dims: Sequence[int], hidden_dim: int, n_graph_layers: int,
-                 activation_fn: type[nn.Module], aggregation: str, init: str = "orthogonal") -> None:
+                 activation_fn: type[nn.Module], aggregation: str, init: str = "orthogonal",
+                 residual: bool = False) -> None:
         super().__init__()
         self.obs_encoder = ObservationEncoder(class_obs_dims, hidden_dim, activation_fn)
-        self.graph = GraphStateEncoder(hidden_dim, n_graph_layers, activation_fn, aggregation)
+        self.graph = GraphStateEncoder(hidden_dim, n_graph_layers, activation_fn, aggregation, residual)
         self.features_dim = hidden_dim
         if init == "orthogonal":
             orthogonal_init(self)

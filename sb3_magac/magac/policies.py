@@ -110,13 +110,14 @@ class GraphPolicy(BasePolicy):
     :param net_arch: hidden sizes of the actor and critic heads.
     :param critic_graph_layers: graph layers of the global critic's action graph.
     :param encoder_init: "orthogonal" (default, see ``orthogonal_init``) or PyTorch's "default".
+    :param residual: residual graph layers (``h <- h + sigma(W_f [h, agg])``), see ``GraphLayer``.
     """
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, lr_schedule: Schedule,
                  class_obs_dims: Sequence[int] | None = None, hidden_dim: int = 128, n_graph_layers: int = 3,
                  aggregation: str = "mean", net_arch: Sequence[int] = (128, 128),
                  activation_fn: type[nn.Module] = nn.ReLU, encoder_mode: str = "critic", n_critics: int = 2,
-                 critic_graph_layers: int = 1, encoder_init: str = "orthogonal", optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+                 critic_graph_layers: int = 1, encoder_init: str = "orthogonal", residual: bool = False, optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None, use_sde: bool = False) -> None:
         super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
                          optimizer_kwargs=optimizer_kwargs, squash_output=True)
@@ -131,11 +132,12 @@ class GraphPolicy(BasePolicy):
         self.hidden_dim, self.n_graph_layers, self.aggregation = hidden_dim, n_graph_layers, aggregation
         self.net_arch, self.activation_fn, self.encoder_mode = list(net_arch), activation_fn, encoder_mode
         self.n_critics, self.critic_graph_layers, self.encoder_init = n_critics, critic_graph_layers, encoder_init
+        self.residual = residual
         action_dim = int(np.prod(action_space.shape))
 
         def encoder() -> StateEncoder:
             return StateEncoder(self.class_obs_dims, hidden_dim, n_graph_layers, activation_fn, aggregation,
-                                init=encoder_init)
+                                init=encoder_init, residual=residual)
 
         self.encoder = encoder()  # the critics' (and, unless "separate", the actor's) encoder
         self.actor_encoder = encoder() if encoder_mode == "separate" else None
@@ -231,7 +233,7 @@ class GraphPolicy(BasePolicy):
                     n_graph_layers=self.n_graph_layers, aggregation=self.aggregation, net_arch=self.net_arch,
                     activation_fn=self.activation_fn, encoder_mode=self.encoder_mode, n_critics=self.n_critics,
                     critic_graph_layers=self.critic_graph_layers, encoder_init=self.encoder_init,
-                    optimizer_class=self.optimizer_class,
+                    residual=self.residual, optimizer_class=self.optimizer_class,
                     optimizer_kwargs=self.optimizer_kwargs)
         return data
 

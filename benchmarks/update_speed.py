@@ -1,0 +1,59 @@
+"""Milliseconds per gradient update: MAGAC configurations against SB3's SAC, in the same process.
+
+    python benchmarks/update_speed.py [--updates 200] [--threads 1]
+
+SB3 SAC (parameters shared across the agents, batch 128 agent-transitions, [128, 128]) is the baseline;
+each MAGAC row gives its ms/update and the ratio to SAC measured in this run. MAGAC's batch is 128 joint
+samples, i.e. 128 * N agent-transitions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch as th
+from stable_baselines3 import SAC
+
+from sb3_magac import MAGAC
+from sb3_magac.wrappers import make_vec_env
+
+
+def ms_per_update(model, updates: int) -> float:
+    model.learn(2000)  # fill the buffer, build the logger
+    model.train(gradient_steps=20, batch_size=model.batch_size)  # warm-up
+    best = float("inf")
+    for _ in range(3):  # best of three: the least disturbed by the rest of the machine
+        t0 = time.perf_counter()
+        model.train(gradient_steps=updates, batch_size=model.batch_size)
+        best = min(best, (time.perf_counter() - t0) / updates * 1000)
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--updates", type=int, default=200)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--env", default="cover-3")
+    args = ap.parse_args()
+    th.set_num_threads(args.threads)
+    env = make_vec_env(args.env, n_envs=1, seed=0)
+    sac = SAC("MlpPolicy", env, batch_size=128, learning_starts=500, policy_kwargs={"net_arch": [128, 128]}, seed=0)
+    base = ms_per_update(sac, args.updates)
+    print(f"{args.env}, {args.threads} thread(s), best of 3 x {args.updates} updates")
+    print("| configuration | ms/update | x SAC |\n|---|---|---|")
+    print(f"| SB3 SAC, batch 128, [128, 128] | {base:.2f} | 1.00 |")
+    rows = {
+        "MAGAC, paper sizes (H=128, K=3), batch 128 joint": {},
+        "MAGAC-DD, paper sizes": {"dual_critic": True},
+        "MAGAC-DD, H=64 (the zoo's)": {"dual_critic": True, "policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64]}},
+        "MAGAC-DD, H=32": {"dual_critic": True, "policy_kwargs": {"hidden_dim": 32, "net_arch": [32, 32]}},
+    }
+    for name, kwargs in rows.items():
+        model = MAGAC("GraphPolicy", env, learning_starts=500, seed=0, **kwargs)
+        ms = ms_per_update(model, args.updates)
+        print(f"| {name} | {ms:.2f} | {ms / base:.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
