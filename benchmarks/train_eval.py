@@ -15,10 +15,10 @@ import time
 
 import numpy as np
 import torch as th
-from sb3_magac.wrappers import make_vec_env
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_magac import MAGAC
+from sb3_magac.wrappers import make_vec_env
 
 
 def evaluate_score(model: MAGAC, env_id: str, episodes: int, seed: int = 10_000, **env_kwargs) -> tuple[float, float]:

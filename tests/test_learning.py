@@ -9,10 +9,13 @@ from sb3_magac import MAGAC
 from sb3_magac.experiment import RandomAgent, score
 from sb3_magac.wrappers import make_vec_env
 
-# the zoo's fast cover-3 setting (see zoo/magac.yml and docs/results.md for how it was chosen)
+# The fastest-learning setting measured on cover-3 (docs/results.md, "short budget"): no graph layers in
+# the state encoder (the global critic still sees the other agents' actions through its graph), the VecEnv
+# reward for the global critic, gamma 0.95. Measured: -107.9 after 25k env steps vs random -150.2 on the
+# same evaluation episodes (about 4 minutes on this 2-core machine).
 FAST = {"gamma": 0.95, "global_reward": "reward", "policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64],
                                                                     "n_graph_layers": 0}}
-ENV_STEPS = 12_000
+ENV_STEPS = 25_000
 
 
 def test_magac_learns_cover3() -> None:

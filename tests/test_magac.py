@@ -9,11 +9,11 @@ import sys
 import numpy as np
 import pytest
 import torch as th
-from sb3_magac.wrappers import make_vec_env
 
 from sb3_magac import MAGAC
 from sb3_magac.common.buffers import MultiAgentReplayBufferSamples
 from sb3_magac.common.graph import aggregate_others
+from sb3_magac.wrappers import make_vec_env
 
 SMALL = {"hidden_dim": 32, "net_arch": [32, 32]}
 PO = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}  # fixed-size observations for any N

@@ -9,6 +9,11 @@ from gymnasium import spaces
 from mpe2 import simple_spread_v3, simple_tag_v3
 from pettingzoo.test import parallel_api_test
 from pettingzoo.utils.env import ParallelEnv
+from stable_baselines3 import SAC
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env.base_vec_env import tile_images
+
 from sb3_magac.wrappers import (
     MultiAgentVecEnv,
     RandomPolicy,
@@ -17,10 +22,6 @@ from sb3_magac.wrappers import (
     make_parallel_env,
     make_vec_env,
 )
-from stable_baselines3 import SAC
-from stable_baselines3.common.evaluation import evaluate_policy
-from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env.base_vec_env import tile_images
 
 EPISODE = 25  # the default max_cycles
 

@@ -358,33 +358,27 @@ class MultiAgentVecEnv(VecEnv):
         """One frame per env copy (not per slot): the copies' ``render()`` in ``rgb_array`` mode."""
         return [img for g in self._groups for img in g.render()]
 
-    def _by_group(self, indices: Any) -> list[tuple[int, list[int], list[int]]]:
-        """Slot indices -> (group, local copy ids, position of each requested slot in the answer)."""
-        slots = list(self._get_indices(indices))
-        copies = [s // self.num_agents for s in slots]
-        out, start = [], 0
-        for g, size in enumerate(self._group_sizes):
-            local = sorted({c - start for c in copies if start <= c < start + size})
-            if local:
-                out.append((g, local, [c - start for c in copies if start <= c < start + size]))
-            start += size
-        return out
+    def _by_group(self, indices: Any) -> list[tuple[int, list[int]]]:
+        """Slot indices -> (group, the local ids of the copies those slots belong to)."""
+        copies = {s // self.num_agents for s in self._get_indices(indices)}
+        bounds = np.cumsum([0, *self._group_sizes])
+        return [(g, [c - int(bounds[g]) for c in sorted(copies) if bounds[g] <= c < bounds[g + 1]])
+                for g in range(len(self._groups)) if any(bounds[g] <= c < bounds[g + 1] for c in copies)]
 
     def _gather(self, indices: Any, call: Callable[[Any, list[int]], list]) -> list[Any]:
         """Ask each copy once, answer once per requested slot, in the order asked."""
-        slots = list(self._get_indices(indices))
         answers: dict[int, Any] = {}
-        start_of = np.cumsum([0, *self._group_sizes])
-        for g, local, _ in self._by_group(indices):
+        bounds = np.cumsum([0, *self._group_sizes])
+        for g, local in self._by_group(indices):
             for k, value in zip(local, call(self._groups[g], local)):
-                answers[int(start_of[g]) + k] = value
-        return [answers[s // self.num_agents] for s in slots]
+                answers[int(bounds[g]) + k] = value
+        return [answers[s // self.num_agents] for s in self._get_indices(indices)]
 
     def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
         return self._gather(indices, lambda g, local: g.get_attr(attr_name, local))
 
     def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
-        for g, local, _ in self._by_group(indices):
+        for g, local in self._by_group(indices):
             self._groups[g].set_attr(attr_name, value, local)
 
     def env_method(self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any) -> list:

@@ -117,7 +117,8 @@ class GraphPolicy(BasePolicy):
                  class_obs_dims: Sequence[int] | None = None, hidden_dim: int = 128, n_graph_layers: int = 3,
                  aggregation: str = "mean", net_arch: Sequence[int] = (128, 128),
                  activation_fn: type[nn.Module] = nn.ReLU, encoder_mode: str = "critic", n_critics: int = 2,
-                 critic_graph_layers: int = 1, encoder_init: str = "orthogonal", residual: bool = False, optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+                 critic_graph_layers: int = 1, encoder_init: str = "orthogonal", residual: bool = False,
+                 optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None, use_sde: bool = False) -> None:
         super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
                          optimizer_kwargs=optimizer_kwargs, squash_output=True)
