@@ -15,7 +15,9 @@ import torch as th
 
 from .experiment import RunConfig, plot_monitor, train
 
-DEMO_KWARGS = {"dual_critic": True, "policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64]}}
+# the fastest-learning cover-3 setting measured (docs/results.md); the same as tests/test_learning.py
+DEMO_KWARGS = {"gamma": 0.95, "global_reward": "reward",
+               "policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64], "n_graph_layers": 0}}
 
 
 def _threads(n: int) -> None:
@@ -24,7 +26,7 @@ def _threads(n: int) -> None:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    """Train MAGAC-DD on the default scenario, save the zip, print its score beside random, plot."""
+    """Train MAGAC on the default scenario, save the zip, print its score beside random, plot."""
     _threads(args.threads)
     out = Path(args.out)
     if (out / "monitor.csv").exists():
@@ -32,10 +34,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     config = RunConfig(env_id=args.env, env_steps=args.env_steps, n_envs=args.n_envs, seed=args.seed, out_dir=out,
                        algo_kwargs=DEMO_KWARGS, eval_episodes=args.eval_episodes, progress_bar=not args.no_progress)
     t0 = time.time()
-    print(f"training MAGAC-DD on {args.env} for {args.env_steps} env steps "
+    print(f"training MAGAC on {args.env} for {args.env_steps} env steps "
           f"({args.env_steps // 25} episodes of 25 steps, {args.n_envs} copies, seed {args.seed})", flush=True)
     res = train(config)
-    png = plot_monitor(res["monitor"], out / "learning_curve.png", f"MAGAC-DD on {args.env}",
+    png = plot_monitor(res["monitor"], out / "learning_curve.png", f"MAGAC on {args.env}",
                        {"random": res["random"], "final (deterministic)": res["score"]})
     print(f"model:   {res['model']}\n"
           f"score:   {res['score']:.1f} ± {res['score_ci']:.1f} (95% CI, {args.eval_episodes} episodes)\n"
@@ -50,8 +52,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", help="a short MAGAC run on cover-3: model zip, score, learning curve")
     demo.add_argument("--env", default="cover-3")
-    demo.add_argument("--env-steps", type=int, default=40_000)
-    demo.add_argument("--n-envs", type=int, default=4)
+    demo.add_argument("--env-steps", type=int, default=25_000)
+    demo.add_argument("--n-envs", type=int, default=1)
     demo.add_argument("--seed", type=int, default=0)
     demo.add_argument("--eval-episodes", type=int, default=200)
     demo.add_argument("--out", default="demo-run")

@@ -37,9 +37,10 @@ def test_aggregate_others_matches_brute_force(how: str) -> None:
     assert th.equal(aggregate_others(m[:, :1], how), th.zeros_like(m[:, :1]))
 
 
-@pytest.mark.parametrize("aggregation", ["mean", "max"])
-def test_permutation_equivariance(aggregation: str) -> None:
-    model = small_model(policy_kwargs={**SMALL, "aggregation": aggregation})
+@pytest.mark.parametrize("extra", [{"aggregation": "mean"}, {"aggregation": "max"}, {"aggregation": "sum"},
+                                   {"skip": True, "residual": True}, {"encoder_mode": "separate"}])
+def test_permutation_equivariance(extra: dict) -> None:
+    model = small_model(policy_kwargs={**SMALL, **extra})
     obs = np.random.default_rng(0).normal(scale=3.0, size=(2 * 3, model.observation_space.shape[0])).astype(np.float32)
     perm = np.array([2, 0, 1])
     act, _ = model.predict(obs, deterministic=True)

@@ -127,15 +127,19 @@ class StateEncoder(nn.Module):
 
     def __init__(self, class_obs_dims: Sequence[int], hidden_dim: int, n_graph_layers: int,
                  activation_fn: type[nn.Module], aggregation: str, init: str = "orthogonal",
-                 residual: bool = False) -> None:
+                 residual: bool = False, skip: bool = False) -> None:
         super().__init__()
         self.obs_encoder = ObservationEncoder(class_obs_dims, hidden_dim, activation_fn)
         self.graph = GraphStateEncoder(hidden_dim, n_graph_layers, activation_fn, aggregation, residual)
-        self.features_dim = hidden_dim
+        self.skip = skip
+        self.features_dim = 2 * hidden_dim if skip else hidden_dim
         if init == "orthogonal":
             orthogonal_init(self)
         elif init != "default":
             raise ValueError(f"unknown init {init!r}; use 'orthogonal' or 'default'")
 
     def forward(self, obs: th.Tensor, class_index: Sequence[th.Tensor] | None = None) -> th.Tensor:
-        return self.graph(self.obs_encoder(obs, class_index))
+        """``(B, N, D) -> (B, N, F)``: ``s_i``, or ``[h_i, s_i]`` with ``skip`` (F = 2H)."""
+        h = self.obs_encoder(obs, class_index)
+        s = self.graph(h)
+        return th.cat([h, s], dim=-1) if self.skip else s

@@ -100,8 +100,10 @@ class GraphPolicy(BasePolicy):
     ``encoder_mode`` says which loss trains the shared encoder. ``"critic"`` (default): the critic
     losses, the actor reads detached features (the SAC-AE / DrQ pattern); ``"actor"``: the actor loss
     only, the critics read detached features (SB3's ``share_features_extractor=True``); ``"separate"``:
-    the actor and the critics each own an encoder. Measured on cover-3 (see docs/results.md):
-    "critic" learned best, hence the default.
+    the actor and the critics each own an encoder. Measured on cover-3 (K=3, 15k env steps, one update per
+    env step; docs/results.md): "critic" -127.6, "actor" -131.4, "separate" -125.7 (random: -150). The
+    critic losses beat the actor loss, hence the default; "separate" was within noise of "critic" and
+    costs a second encoder pass.
 
     :param class_obs_dims: unpadded observation size per agent class (filled in from the env).
     :param hidden_dim: width of ``h_i`` and ``s_i``.
@@ -111,6 +113,8 @@ class GraphPolicy(BasePolicy):
     :param critic_graph_layers: graph layers of the global critic's action graph.
     :param encoder_init: "orthogonal" (default, see ``orthogonal_init``) or PyTorch's "default".
     :param residual: residual graph layers (``h <- h + sigma(W_f [h, agg])``), see ``GraphLayer``.
+    :param skip: actor and critics read ``[h_i, s_i]``, the agent's own encoding (eq. 8) beside its graph
+        state (Algorithm 1), instead of ``s_i`` alone.
     """
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, lr_schedule: Schedule,
@@ -118,7 +122,7 @@ class GraphPolicy(BasePolicy):
                  aggregation: str = "mean", net_arch: Sequence[int] = (128, 128),
                  activation_fn: type[nn.Module] = nn.ReLU, encoder_mode: str = "critic", n_critics: int = 2,
                  critic_graph_layers: int = 1, encoder_init: str = "orthogonal", residual: bool = False,
-                 optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+                 skip: bool = False, optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None, use_sde: bool = False) -> None:
         super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
                          optimizer_kwargs=optimizer_kwargs, squash_output=True)
@@ -133,18 +137,19 @@ class GraphPolicy(BasePolicy):
         self.hidden_dim, self.n_graph_layers, self.aggregation = hidden_dim, n_graph_layers, aggregation
         self.net_arch, self.activation_fn, self.encoder_mode = list(net_arch), activation_fn, encoder_mode
         self.n_critics, self.critic_graph_layers, self.encoder_init = n_critics, critic_graph_layers, encoder_init
-        self.residual = residual
+        self.residual, self.skip = residual, skip
         action_dim = int(np.prod(action_space.shape))
 
         def encoder() -> StateEncoder:
             return StateEncoder(self.class_obs_dims, hidden_dim, n_graph_layers, activation_fn, aggregation,
-                                init=encoder_init, residual=residual)
+                                init=encoder_init, residual=residual, skip=skip)
 
         self.encoder = encoder()  # the critics' (and, unless "separate", the actor's) encoder
         self.actor_encoder = encoder() if encoder_mode == "separate" else None
-        self.actor = GraphActor(hidden_dim, action_dim, self.net_arch, activation_fn)
-        self.local_critic = LocalCritic(hidden_dim, action_dim, self.net_arch, activation_fn, n_critics)
-        self.global_critic = GlobalCritic(hidden_dim, action_dim, self.net_arch, activation_fn, n_critics,
+        features = self.encoder.features_dim
+        self.actor = GraphActor(features, action_dim, self.net_arch, activation_fn)
+        self.local_critic = LocalCritic(features, action_dim, self.net_arch, activation_fn, n_critics)
+        self.global_critic = GlobalCritic(features, action_dim, self.net_arch, activation_fn, n_critics,
                                           critic_graph_layers, aggregation)
         self.encoder_target = copy.deepcopy(self.encoder).requires_grad_(False)
         self.local_critic_target = copy.deepcopy(self.local_critic).requires_grad_(False)
@@ -234,7 +239,7 @@ class GraphPolicy(BasePolicy):
                     n_graph_layers=self.n_graph_layers, aggregation=self.aggregation, net_arch=self.net_arch,
                     activation_fn=self.activation_fn, encoder_mode=self.encoder_mode, n_critics=self.n_critics,
                     critic_graph_layers=self.critic_graph_layers, encoder_init=self.encoder_init,
-                    residual=self.residual, optimizer_class=self.optimizer_class,
+                    residual=self.residual, skip=self.skip, optimizer_class=self.optimizer_class,
                     optimizer_kwargs=self.optimizer_kwargs)
         return data
 
