@@ -46,8 +46,11 @@ def main() -> None:
     rows = {
         "MAGAC, paper sizes (H=128, K=3), batch 128 joint": {},
         "MAGAC-DD, paper sizes": {"dual_critic": True},
-        "MAGAC-DD, H=64 (the zoo's)": {"dual_critic": True, "policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64]}},
+        "MAGAC-DD, H=64 (the measured runs)": {"dual_critic": True,
+                                               "policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64]}},
         "MAGAC-DD, H=32": {"dual_critic": True, "policy_kwargs": {"hidden_dim": 32, "net_arch": [32, 32]}},
+        "MAGAC, H=64, K=0 (the fast setting)": {"policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64],
+                                                                  "n_graph_layers": 0}},
     }
     for name, kwargs in rows.items():
         model = MAGAC("GraphPolicy", env, learning_starts=500, seed=0, **kwargs)
