@@ -34,8 +34,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     config = RunConfig(env_id=args.env, env_steps=args.env_steps, n_envs=args.n_envs, seed=args.seed, out_dir=out,
                        algo_kwargs=DEMO_KWARGS, eval_episodes=args.eval_episodes, progress_bar=not args.no_progress)
     t0 = time.time()
+    copies = f"{args.n_envs} cop{'y' if args.n_envs == 1 else 'ies'}"
     print(f"training MAGAC on {args.env} for {args.env_steps} env steps "
-          f"({args.env_steps // 25} episodes of 25 steps, {args.n_envs} copies, seed {args.seed})", flush=True)
+          f"({args.env_steps // 25} episodes of 25 steps, {copies}, seed {args.seed})", flush=True)
     res = train(config)
     png = plot_monitor(res["monitor"], out / "learning_curve.png", f"MAGAC on {args.env}",
                        {"random": res["random"], "final (deterministic)": res["score"]})
