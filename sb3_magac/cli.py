@@ -1,23 +1,52 @@
-"""``sb3-magac`` (also ``python -m sb3_magac``): the command line.
+"""``sb3-magac`` (also ``python -m sb3_magac``): an rl-baselines3-zoo-like command line for multi-agent runs.
 
-Sub-commands so far: ``demo`` (the README's main job). Errors a user can cause end in one line and
-exit code 2.
+Sub-commands: ``train``, ``evaluate`` / ``enjoy``, ``record-video``, ``plot``, ``tune`` and ``demo`` (the
+README's main job). Budgets and frequencies are SB3 timesteps = agent-steps. Errors a user can cause end in
+one line on stderr and exit code 2; Ctrl-C saves the model and exits with 130.
 """
 
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import torch as th
 
-from .experiment import RunConfig, plot_monitor, train
+from .common.evaluation import confidence_interval, episode_scores
+from .experiment import (
+    EVAL_SEED,
+    RandomAgent,
+    TrainSpec,
+    atomic_write,
+    find_run_dir,
+    fit_to_env,
+    load_model,
+    model_path,
+    plot_monitor,
+    score,
+    train_run,
+)
+from .hyperparams import ZooError, algo_class, parse_overrides
 
 # the fastest-learning cover-3 setting measured (docs/results.md); the same as tests/test_learning.py
-DEMO_KWARGS = {"gamma": 0.95, "global_reward": "reward",
+DEMO_PARAMS = {"gamma": 0.95, "global_reward": "reward", "n_envs": 1,
                "policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64], "n_graph_layers": 0}}
+
+
+class CliError(ValueError):
+    """A user error found by the command line itself."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block), exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def _threads(n: int) -> None:
@@ -25,32 +54,276 @@ def _threads(n: int) -> None:
     th.set_num_threads(max(1, n))
 
 
+def _spec(ns: argparse.Namespace, **extra: Any) -> TrainSpec:
+    params = parse_overrides(ns.hyperparams, "-params")
+    if getattr(ns, "n_timesteps", -1) > 0:
+        params["n_timesteps"] = ns.n_timesteps
+    if getattr(ns, "n_envs", None):
+        params["n_envs"] = ns.n_envs
+    return TrainSpec(algo=ns.algo.lower(), env_id=ns.env, log_folder=Path(ns.log_folder), seed=ns.seed,
+                     params=params, env_kwargs=parse_overrides(ns.env_kwargs, "--env-kwargs"),
+                     eval_episodes=ns.eval_episodes, device=ns.device, **extra)
+
+
+def _args_record(args: argparse.Namespace) -> dict[str, Any]:
+    return {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k != "func"}
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    """Train into ``<log_folder>/<algo>/<env>_<id>/``: zips, evaluations, monitor.csv, config.yml."""
+    _threads(args.threads)
+    algo_class(args.algo)
+    if args.trained_agent and not Path(args.trained_agent).is_file():
+        raise FileNotFoundError(f"-i: model file {args.trained_agent} not found")
+    progress = sys.stdout.isatty() if args.progress is None else args.progress
+    spec = _spec(args, eval_freq=args.eval_freq, final_episodes=args.final_episodes, save_freq=args.save_freq,
+                 save_replay_buffer=args.save_replay_buffer,
+                 tensorboard_log=None if args.no_tensorboard else (args.tensorboard_log or ""),
+                 progress_bar=progress, trained_agent=Path(args.trained_agent) if args.trained_agent else None,
+                 argv=["sb3-magac", *sys.argv[1:]] if args.argv is None else args.argv, args=_args_record(args),
+                 verbose=args.verbose)
+    res = train_run(spec)
+    line = f"model: {res['model']}"
+    if "score" in res:
+        line += f"  score: {res['score']:.2f} ± {res['score_ci']:.2f} (95% CI, {res['n_episodes']} episodes)"
+    print(f"{line}  time: {res['wall_time_s']:.0f} s", flush=True)
+    return 0
+
+
+def _resolve_model(args: argparse.Namespace) -> Path:
+    if args.model:
+        return Path(args.model)
+    train_env = args.train_env or args.env
+    run = find_run_dir(Path(args.log_folder), args.algo.lower(), train_env, args.exp_id)
+    return model_path(run, train_env, args.load_best, args.load_checkpoint)
+
+
+def _record(model: Any, args: argparse.Namespace, env_kwargs: dict[str, Any], out: Path) -> Path:
+    """Headless video of ``args.n_episodes`` episodes through ``rgb_array`` frames: GIF (Pillow) or MP4."""
+    from .wrappers import make_vec_env
+
+    if out.suffix.lower() not in (".gif", ".mp4"):
+        raise CliError(f"--record: {out} must end in .gif or .mp4")
+    env = make_vec_env(args.env, n_envs=1, seed=EVAL_SEED + args.seed, render_mode="rgb_array", **env_kwargs)
+    try:
+        fit_to_env(model, env)
+        frames, obs, episodes = [], env.reset(), 0
+        frames.append(env.get_images()[0])
+        while episodes < args.n_episodes:
+            actions, _ = model.predict(obs, deterministic=args.deterministic)
+            obs, _, dones, _ = env.step(actions)
+            frames.append(env.get_images()[0])
+            episodes += int(dones[0])
+    finally:
+        env.close()
+    frames = [np.asarray(f, dtype=np.uint8) for f in frames if f is not None]
+    if not frames:
+        raise CliError(f"{args.env} rendered no frames in rgb_array mode")
+    if out.suffix.lower() == ".gif":
+        from PIL import Image
+
+        images = [Image.fromarray(f) for f in frames]
+        atomic_write(out, lambda p: images[0].save(p, format="GIF", save_all=True, append_images=images[1:],
+                                                  duration=80, loop=0))
+    else:
+        try:
+            import imageio.v2 as imageio
+        except ImportError:
+            raise CliError("--record .mp4 needs imageio[ffmpeg] (pip install 'imageio[ffmpeg]'); "
+                           "or record a .gif") from None
+        atomic_write(out, lambda p: imageio.mimsave(p, frames, fps=12, format="FFMPEG"))
+    return out
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    """Score a trained model on whole env episodes (another N than it was trained on works: transfer)."""
+    _threads(args.threads)
+    algo_class(args.algo)
+    path = _resolve_model(args)
+    env_kwargs = parse_overrides(args.env_kwargs, "--env-kwargs")
+    model = load_model(args.algo.lower(), path, device=args.device)
+    if args.record:
+        out = _record(model, args, env_kwargs, Path(args.record))
+        print(f"video: {out} ({args.n_episodes} episode{'s' if args.n_episodes > 1 else ''} of {args.env})")
+        if not args.score_too:
+            return 0
+    if args.render:
+        from .wrappers import make_vec_env
+
+        env = make_vec_env(args.env, n_envs=1, seed=EVAL_SEED + args.seed, render_mode="human", **env_kwargs)
+        try:
+            fit_to_env(model, env)
+            scores = episode_scores(model, env, args.n_episodes, deterministic=args.deterministic)
+        finally:
+            env.close()
+    else:
+        scores = score(model, args.env, args.n_episodes, deterministic=args.deterministic, **env_kwargs)
+    print(f"{args.algo} {path} on {args.env}: score {scores.mean():.2f} ± {confidence_interval(scores):.2f} "
+          f"(95% CI, {len(scores)} episodes, {'deterministic' if args.deterministic else 'stochastic'})", flush=True)
+    return 0
+
+
+def cmd_record(args: argparse.Namespace) -> int:
+    """``record-video``: ``enjoy --record`` with a default output in the run folder."""
+    if not args.record:
+        path = _resolve_model(args)
+        args.record = str(path.parent / "videos" / f"{args.env}-{path.stem}.gif")
+    args.score_too = False
+    return cmd_evaluate(args)
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    """Learning curves (mean and 95% band over seeds) and the final-score table, markdown and CSV."""
+    from .plotting import collect, final_table, plot_curves, write_table
+
+    per_algo = collect(Path(args.log_folder), args.env, [a.lower() for a in args.algo] if args.algo else None)
+    out = Path(args.output) if args.output else Path(args.log_folder) / f"{args.env}_curves.png"
+    lines = {}
+    if args.random_episodes > 0:
+        from .wrappers import make_vec_env
+
+        env = make_vec_env(args.env, n_envs=1)
+        lines["random"] = float(score(RandomAgent(env.action_space, 0), args.env, args.random_episodes,
+                                      deterministic=False).mean())
+        env.close()
+    png = plot_curves(per_algo, args.env, out, lines)
+    rows = final_table(per_algo)
+    md, csv_path = write_table(rows, out.with_suffix(""), args.env)
+    print(md.read_text(), end="")
+    print(f"figure: {png}\ntable:  {md}, {csv_path}", flush=True)
+    return 0
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    """optuna on the zoo entry; workers join one study through ``--storage``."""
+    from .tuning import tune
+
+    _threads(args.threads)
+    algo_class(args.algo)
+    spec = _spec(args, eval_freq=1, final_episodes=0, tensorboard_log=None, verbose=args.verbose)
+    res = tune(spec, args.n_trials, args.storage, args.study_name, args.n_jobs, args.sampler, args.pruner,
+               args.n_evaluations, args.n_startup_trials, args.timeout, args.sampler_seed,
+               command=shlex.join(["sb3-magac", *sys.argv[1:]]))
+    print(f"study {res['study']} on {res['storage']}: {res['trials']} trials {res['states']}")
+    if res.get("best_yml"):
+        print(f"best: {res['best_value']:.2f} with {res['best_params']}\nbest entry: {res['best_yml']}")
+    print(f"trials: {res['trials_csv']}", flush=True)
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """Train MAGAC on the default scenario, save the zip, print its score beside random, plot."""
+    from .wrappers import make_vec_env
+
     _threads(args.threads)
-    out = Path(args.out)
-    if (out / "monitor.csv").exists():
-        (out / "monitor.csv").unlink()  # a fresh curve for a fresh run
-    config = RunConfig(env_id=args.env, env_steps=args.env_steps, n_envs=args.n_envs, seed=args.seed, out_dir=out,
-                       algo_kwargs=DEMO_KWARGS, eval_episodes=args.eval_episodes, progress_bar=not args.no_progress)
+    env = make_vec_env(args.env)
+    n_agents, action_space = int(env.num_agents), env.action_space
+    env.close()
+    params = {**DEMO_PARAMS, "n_timesteps": args.env_steps * n_agents, "n_envs": args.n_envs}
+    progress = sys.stdout.isatty() if args.progress is None else args.progress
+    spec = TrainSpec(algo="magac", env_id=args.env, log_folder=Path(args.out), seed=args.seed, params=params,
+                     eval_freq=args.env_steps * n_agents // 5, eval_episodes=20, final_episodes=args.eval_episodes,
+                     progress_bar=progress, argv=["sb3-magac", *sys.argv[1:]])
     t0 = time.time()
-    copies = f"{args.n_envs} cop{'y' if args.n_envs == 1 else 'ies'}"
-    print(f"training MAGAC on {args.env} for {args.env_steps} env steps "
-          f"({args.env_steps // 25} episodes of 25 steps, {copies}, seed {args.seed})", flush=True)
-    res = train(config)
-    png = plot_monitor(res["monitor"], out / "learning_curve.png", f"MAGAC on {args.env}",
-                       {"random": res["random"], "final (deterministic)": res["score"]})
+    res = train_run(spec)
+    rand = score(RandomAgent(action_space, args.seed), args.env, args.eval_episodes, deterministic=False)
+    run_dir = Path(res["run_dir"])
+    png = plot_monitor(run_dir / "monitor.csv", run_dir / "learning_curve.png", f"MAGAC on {args.env}",
+                       {"random": float(rand.mean()), "final (deterministic)": res["score"]})
     print(f"model:   {res['model']}\n"
           f"score:   {res['score']:.1f} ± {res['score_ci']:.1f} (95% CI, {args.eval_episodes} episodes)\n"
-          f"random:  {res['random']:.1f} ± {res['random_ci']:.1f}\n"
+          f"random:  {rand.mean():.1f} ± {confidence_interval(rand):.1f}\n"
           f"curve:   {png}\n"
           f"time:    {time.time() - t0:.0f} s", flush=True)
     return 0
 
 
+def _common(p: argparse.ArgumentParser, env_default: str = "cover-3") -> None:
+    p.add_argument("--algo", default="magac", help="magac, sac, ... (the zoo's file name)")
+    p.add_argument("--env", default=env_default, help="env id: cover-N, formation-N, tag-PvQ, or an mpe2 module")
+    p.add_argument("-f", "--log-folder", default="logs", help="the logs folder (rl-zoo layout)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--env-kwargs", nargs="+", metavar="KEY:VALUE", help="env keyword arguments (YAML values)")
+    p.add_argument("--device", default="auto", help="torch device: auto, cpu, cuda")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (1 is fastest for these small nets)")
+
+
+def _model_args(p: argparse.ArgumentParser, n_episodes: int) -> None:
+    p.add_argument("--exp-id", type=int, default=0, help="the run's id (0: the latest)")
+    p.add_argument("--train-env", help="the env id the model was trained on, if not --env (transfer)")
+    p.add_argument("--model", help="a model zip to load instead of a run folder's")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--load-best", action="store_true", help="load best_model.zip")
+    group.add_argument("--load-checkpoint", type=int, metavar="K", help="load rl_model_<K>_steps.zip")
+    p.add_argument("--n-episodes", type=int, default=n_episodes, help="whole env episodes")
+    p.add_argument("--deterministic", action=argparse.BooleanOptionalAction, default=True,
+                   help="the actor's mean action (default) or samples (--no-deterministic)")
+    p.add_argument("--record", metavar="OUT.gif|OUT.mp4", help="record a headless video (rgb_array)")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sb3-magac", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = Parser(prog="sb3-magac", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+
+    train = sub.add_parser("train", help="train an agent into the logs folder")
+    _common(train)
+    train.add_argument("-n", "--n-timesteps", type=int, default=-1, help="budget in agent-steps (default: zoo)")
+    train.add_argument("--n-envs", type=int, help="env copies (default: zoo)")
+    train.add_argument("--eval-freq", type=int, default=10_000, help="evaluate every F agent-steps (<=0: never)")
+    train.add_argument("--eval-episodes", type=int, default=20, help="whole episodes per evaluation")
+    train.add_argument("--final-episodes", type=int, default=200, help="episodes scored at the end (0: none)")
+    train.add_argument("--save-freq", type=int, default=-1, help="checkpoint every F agent-steps")
+    train.add_argument("--save-replay-buffer", action="store_true")
+    train.add_argument("-params", "--hyperparams", nargs="+", metavar="KEY:VALUE", help="override zoo keys")
+    train.add_argument("-tb", "--tensorboard-log", help="tensorboard folder (default: the run folder)")
+    train.add_argument("--no-tensorboard", action="store_true")
+    train.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                       help="progress bar (default: when stdout is a terminal)")
+    train.add_argument("-i", "--trained-agent", help="continue training this model zip")
+    train.add_argument("--verbose", type=int, default=1)
+    train.set_defaults(func=cmd_train, argv=None)
+
+    for name, n_episodes, helptext in (("evaluate", 100, "score a trained agent"),
+                                       ("enjoy", 10, "watch (--render) or record a trained agent")):
+        p = sub.add_parser(name, help=helptext)
+        _common(p)
+        _model_args(p, n_episodes)
+        p.add_argument("--render", action="store_true", help="render on screen (needs a display)")
+        p.set_defaults(func=cmd_evaluate, score_too=True)
+
+    rec = sub.add_parser("record-video", help="record a trained agent headless (GIF or MP4)")
+    _common(rec)
+    _model_args(rec, 1)
+    rec.add_argument("-o", "--output", dest="record", help="the video file (default: <run>/videos/<env>.gif)")
+    rec.set_defaults(func=cmd_record, render=False)
+
+    plot = sub.add_parser("plot", help="learning curves over seeds and the final-score table")
+    plot.add_argument("-f", "--log-folder", default="logs")
+    plot.add_argument("--env", default="cover-3")
+    plot.add_argument("--algo", nargs="+", help="algorithms to show (default: all found)")
+    plot.add_argument("-o", "--output", help="the PNG (default: <log_folder>/<env>_curves.png); .md/.csv beside")
+    plot.add_argument("--random-episodes", type=int, default=100, help="episodes for the random line (0: none)")
+    plot.set_defaults(func=cmd_plot)
+
+    tune = sub.add_parser("tune", help="optuna hyperparameter search (workers share --storage)")
+    _common(tune)
+    tune.add_argument("--n-trials", type=int, default=10, help="trials run by this process")
+    tune.add_argument("--storage", help="optuna storage URL (default: sqlite in the logs folder)")
+    tune.add_argument("--study-name", help="default: <algo>-<env>")
+    tune.add_argument("--n-jobs", type=int, default=1, help="trials in parallel threads of this process")
+    tune.add_argument("--sampler", default="tpe", help="tpe or random")
+    tune.add_argument("--pruner", default="median", help="median or none")
+    tune.add_argument("--n-startup-trials", type=int, default=5)
+    tune.add_argument("--n-evaluations", type=int, default=4, help="evaluations per trial (pruning points)")
+    tune.add_argument("--eval-episodes", type=int, default=50)
+    tune.add_argument("-n", "--n-timesteps", type=int, default=-1, help="budget per trial (default: zoo)")
+    tune.add_argument("--n-envs", type=int)
+    tune.add_argument("-params", "--hyperparams", nargs="+", metavar="KEY:VALUE", help="fixed overrides")
+    tune.add_argument("--timeout", type=float, help="seconds")
+    tune.add_argument("--sampler-seed", type=int)
+    tune.add_argument("--verbose", type=int, default=0)
+    tune.set_defaults(func=cmd_tune)
+
     demo = sub.add_parser("demo", help="a short MAGAC run on cover-3: model zip, score, learning curve")
     demo.add_argument("--env", default="cover-3")
     demo.add_argument("--env-steps", type=int, default=25_000)
@@ -59,7 +332,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--eval-episodes", type=int, default=200)
     demo.add_argument("--out", default="demo-run")
     demo.add_argument("--threads", type=int, default=1)
-    demo.add_argument("--no-progress", action="store_true")
+    demo.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None)
     demo.set_defaults(func=cmd_demo)
     return parser
 
@@ -68,8 +341,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, TypeError, FileNotFoundError) as err:
-        print(f"sb3-magac: error: {err}", file=sys.stderr)
+    except (ZooError, CliError, ValueError, TypeError, FileNotFoundError, ImportError) as err:
+        message = str(err).splitlines()[0] if str(err) else type(err).__name__
+        print(f"sb3-magac: error: {message}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("sb3-magac: interrupted", file=sys.stderr)

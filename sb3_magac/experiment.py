@@ -1,17 +1,44 @@
-"""The run manager behind the command line: train, save atomically, score, plot."""
+"""The run manager behind the command line: rl-zoo's logs layout, training with evaluation and checkpoints,
+atomic saves, scoring.
+
+A run lives in ``<log_folder>/<algo>/<env_id>_<exp_id>/``::
+
+    <env_id>.zip            the final model (also written on Ctrl-C)
+    best_model.zip          the best periodic evaluation so far
+    rl_model_<T>_steps.zip  checkpoints every ``save_freq`` agent-steps (``replay_buffer_<T>_steps.pkl``)
+    evaluations.npz         timesteps, env_steps, results (n_evals, n_episodes), ep_lengths (as SB3's)
+    monitor.csv             every training episode: score r, length l, seconds t, env_steps
+    config.yml              the zoo entry actually used (the YAML entry plus overrides)
+    args.yml, command.txt   the parsed arguments and the command line
+    results.json            the final score (whole episodes, 95% CI), budget and wall time
+    tensorboard_1/          tensorboard events (when tensorboard is installed)
+
+Every zip and pickle is written to a temporary name and renamed, so an interrupted run never leaves a
+truncated file where a good one was. Frequencies and budgets are in agent-steps (SB3 timesteps) and
+converted to env steps in one place, ``env_steps_of``.
+"""
 
 from __future__ import annotations
 
+import json
 import os
+import re
+import shlex
+import sys
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
 from .common.evaluation import ScoreLogCallback, confidence_interval, episode_scores
-from .magac import MAGAC
+from .common.off_policy import AgentLayout, MultiAgentOffPolicyAlgorithm
+from .hyperparams import ZooError, algo_class, check_entry, hyperparams_for, merge, split_entry
 from .wrappers import make_vec_env
 
 EVAL_SEED = 10_000  # evaluation episodes use seeds EVAL_SEED + copy, apart from training seeds
@@ -29,66 +56,386 @@ class RandomAgent:
         return np.stack([self.action_space.sample() for _ in range(len(obs))]), None
 
 
-def atomic_save(model: BaseAlgorithm, path: Path) -> Path:
-    """Save to a temporary name, then rename: an interrupted save never truncates a good zip."""
+def atomic_write(path: Path, write: Callable[[Path], Any]) -> Path:
+    """``write(tmp)`` to a temporary name beside ``path``, then rename it over ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.zip")
-    model.save(tmp)
-    os.replace(tmp, path)
+    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
+
+
+def atomic_save(model: BaseAlgorithm, path: Path) -> Path:
+    """Save a model zip atomically: an interrupted save never truncates a good zip."""
+    return atomic_write(Path(path), model.save)
+
+
+def atomic_save_replay_buffer(model: BaseAlgorithm, path: Path) -> Path:
+    """Pickle the replay buffer atomically (``path`` ends in ``.pkl``)."""
+    return atomic_write(Path(path), model.save_replay_buffer)
+
+
+def env_steps_of(timesteps: int | np.ndarray, n_agents: int) -> int | np.ndarray:
+    """Agent-steps (SB3 timesteps) -> env steps: the one conversion the zoo and the logs use."""
+    return timesteps // n_agents
+
+
+def fit_to_env(model: Any, env: Any) -> None:
+    """Let ``model`` act on ``env``: a multi-agent model takes the env's agent layout (another N works when
+    the observation sizes match: transfer); any model gets a clear error for a size mismatch."""
+    if isinstance(model, MultiAgentOffPolicyAlgorithm):
+        layout = AgentLayout.of(env)
+        model._check_layout(layout)
+        model.policy.set_agent_layout(layout.agent_classes)
+    elif isinstance(model, BaseAlgorithm) and model.observation_space.shape != env.observation_space.shape:
+        raise ValueError(f"the model sees observations of shape {model.observation_space.shape}, "
+                         f"{getattr(env, 'env_id', 'the env')} gives {env.observation_space.shape}; "
+                         f"train and run with the same observation sizes (num_agent_neighbors, ...)")
 
 
 def score(model: Any, env_id: str, n_episodes: int, deterministic: bool = True, **env_kwargs: Any) -> np.ndarray:
     """Episode scores of ``model`` on fixed evaluation seeds (10 copies at a time)."""
     env = make_vec_env(env_id, n_envs=min(10, n_episodes), seed=EVAL_SEED, **env_kwargs)
     try:
+        fit_to_env(model, env)
         return episode_scores(model, env, n_episodes, deterministic=deterministic)
     finally:
         env.close()
 
 
-@dataclass
-class RunConfig:
-    """One training run: what to train, for how long, where to write."""
-
-    env_id: str = "cover-3"
-    env_steps: int = 20_000
-    n_envs: int = 4
-    seed: int = 0
-    out_dir: Path = Path("demo-run")
-    algo_kwargs: dict[str, Any] = field(default_factory=dict)
-    env_kwargs: dict[str, Any] = field(default_factory=dict)
-    eval_episodes: int = 200
-    progress_bar: bool = True
+# ----------------------------------------------------------------------------------------------------- runs
 
 
-def train(config: RunConfig) -> dict[str, Any]:
-    """Train MAGAC, save ``model.zip`` and ``monitor.csv`` in ``out_dir``, score it and the random floor."""
-    out = Path(config.out_dir)
-    env = make_vec_env(config.env_id, n_envs=config.n_envs, seed=config.seed, **config.env_kwargs)
-    model = MAGAC("GraphPolicy", env, seed=config.seed, **config.algo_kwargs)
-    log = ScoreLogCallback(out / "monitor.csv")
+def run_dirs(log_folder: Path, algo: str, env_id: str) -> list[tuple[int, Path]]:
+    """The runs of ``algo`` on ``env_id`` under ``log_folder``, as (exp_id, folder), oldest first."""
+    base = Path(log_folder) / algo
+    pattern = re.compile(rf"{re.escape(env_id)}_(\d+)")
+    found = [(int(m[1]), p) for p in base.glob(f"{env_id}_*") if p.is_dir() and (m := pattern.fullmatch(p.name))]
+    return sorted(found)
+
+
+def new_run_dir(log_folder: Path, algo: str, env_id: str) -> Path:
+    """``<log_folder>/<algo>/<env_id>_<last id + 1>``, created (ids start at 1, as rl-zoo's)."""
+    runs = run_dirs(log_folder, algo, env_id)
+    exp_id = runs[-1][0] + 1 if runs else 1
+    while True:  # another process may take the same id between listing and creating
+        path = Path(log_folder) / algo / f"{env_id}_{exp_id}"
+        try:
+            path.mkdir(parents=True)
+            return path
+        except FileExistsError:
+            exp_id += 1
+
+
+def find_run_dir(log_folder: Path, algo: str, env_id: str, exp_id: int = 0) -> Path:
+    """The run folder for ``exp_id`` (0: the latest); a missing one says what exists."""
+    runs = run_dirs(log_folder, algo, env_id)
+    if not runs:
+        raise FileNotFoundError(f"no runs of {algo} on {env_id} under {Path(log_folder) / algo} "
+                                f"(train one: sb3-magac train --algo {algo} --env {env_id} -f {log_folder})")
+    if exp_id == 0:
+        return runs[-1][1]
+    for i, path in runs:
+        if i == exp_id:
+            return path
+    raise FileNotFoundError(f"no run {env_id}_{exp_id} of {algo} under {Path(log_folder) / algo}; "
+                            f"exp ids there: {', '.join(str(i) for i, _ in runs)}")
+
+
+def model_path(run_dir: Path, env_id: str, load_best: bool = False, load_checkpoint: int | None = None) -> Path:
+    """Which zip of a run to load: the final one, ``best_model.zip`` or ``rl_model_<K>_steps.zip``."""
+    if load_best:
+        path = run_dir / "best_model.zip"
+    elif load_checkpoint is not None:
+        path = run_dir / f"rl_model_{load_checkpoint}_steps.zip"
+    else:
+        path = run_dir / f"{env_id}.zip"
+    if not path.is_file():
+        have = sorted(p.name for p in run_dir.glob("*.zip"))
+        raise FileNotFoundError(f"model file {path} not found; zips in that run: {', '.join(have) or 'none'}")
+    return path
+
+
+def load_model(algo: str, path: Path, env: Any = None, device: str = "auto", **kwargs: Any) -> BaseAlgorithm:
+    """``<Algo>.load`` with a one-line error for a file that is missing, not a zip, or truncated."""
+    import zipfile
+
+    cls, _ = algo_class(algo)
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"model file {path} not found")
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"{path} is not a model zip (corrupt or truncated?); train again or load another file")
     try:
-        model.learn(config.env_steps * env.num_agents, callback=log, progress_bar=config.progress_bar)
-    finally:  # Ctrl-C still leaves the model trained so far
-        path = atomic_save(model, out / "model.zip")
-    scores = score(model, config.env_id, config.eval_episodes, **config.env_kwargs)
-    rand = score(RandomAgent(env.action_space, config.seed), config.env_id, config.eval_episodes,
-                 deterministic=False, **config.env_kwargs)
+        return cls.load(path, env=env, device=device, **kwargs)
+    except (zipfile.BadZipFile, EOFError, KeyError, RuntimeError) as err:
+        raise ValueError(f"cannot load {path} as a {algo} model ({type(err).__name__}: {err}); "
+                         f"is it corrupt, or saved by another algorithm (--algo)?") from None
+
+
+# ------------------------------------------------------------------------------------------------ callbacks
+
+
+class Every:
+    """True once each time ``timesteps`` passes a multiple of ``freq`` (counted from the first call, so a
+    continued run keeps its rhythm); never when ``freq <= 0``."""
+
+    def __init__(self, freq: int) -> None:
+        self.freq, self.next = int(freq), None
+
+    def __call__(self, timesteps: int) -> bool:
+        if self.freq <= 0:
+            return False
+        if self.next is None:
+            self.next = (max(0, timesteps - 1) // self.freq + 1) * self.freq
+        if timesteps < self.next:
+            return False
+        self.next = (timesteps // self.freq + 1) * self.freq
+        return True
+
+
+class EvalScoreCallback(BaseCallback):
+    """Every ``eval_freq`` agent-steps: score the policy on whole episodes of a separate env (the same
+    evaluation seeds each time), save ``best_model.zip`` atomically, append to ``evaluations.npz``, print
+    one line, and call ``on_eval(timesteps, mean)``; a falsy answer stops training (tune's pruning)."""
+
+    def __init__(self, eval_env: Any, eval_freq: int, n_episodes: int, run_dir: Path | None = None,
+                 on_eval: Callable[[int, float], bool] | None = None, verbose: int = 1) -> None:
+        super().__init__(verbose)
+        self.eval_env, self.eval_freq, self.n_episodes = eval_env, int(eval_freq), int(n_episodes)
+        self.run_dir, self.on_eval = run_dir, on_eval
+        self.best = -np.inf
+        self.timesteps: list[int] = []
+        self.results: list[np.ndarray] = []
+        self.every = Every(self.eval_freq)
+
+    def _on_step(self) -> bool:
+        return self.evaluate() if self.every(self.num_timesteps) else True
+
+    def evaluate(self) -> bool:
+        """One evaluation now; returns whether training goes on."""
+        self.eval_env.seed(EVAL_SEED)
+        scores = episode_scores(self.model, self.eval_env, self.n_episodes, deterministic=True)
+        mean, std = float(scores.mean()), float(scores.std())
+        self.timesteps.append(self.num_timesteps)
+        self.results.append(scores)
+        improved = mean > self.best
+        self.best = max(self.best, mean)
+        n = int(self.eval_env.num_agents)
+        if self.run_dir is not None:
+            if improved:
+                atomic_save(self.model, self.run_dir / "best_model.zip")
+            ts = np.asarray(self.timesteps)
+            atomic_write(self.run_dir / "evaluations.npz", lambda p: np.savez(
+                p, timesteps=ts, env_steps=env_steps_of(ts, n), results=np.stack(self.results),
+                ep_lengths=np.full((len(ts), self.n_episodes), 25)))
+        self.logger.record("eval/score", mean)
+        self.logger.record("eval/best_score", self.best)
+        if self.verbose:
+            print(f"eval  step {self.num_timesteps:>9} (env step {env_steps_of(self.num_timesteps, n):>7})  "
+                  f"score {mean:9.2f} ± {std:6.2f}  best {self.best:9.2f}{'  (new best)' if improved else ''}",
+                  flush=True)
+        return True if self.on_eval is None else bool(self.on_eval(self.num_timesteps, mean))
+
+
+class CheckpointCallback(BaseCallback):
+    """``rl_model_<T>_steps.zip`` every ``save_freq`` agent-steps, written atomically (SB3's writes in place)."""
+
+    def __init__(self, save_freq: int, run_dir: Path, save_replay_buffer: bool = False) -> None:
+        super().__init__()
+        self.run_dir, self.save_replay_buffer = Path(run_dir), save_replay_buffer
+        self.every = Every(int(save_freq))
+
+    def _on_step(self) -> bool:
+        if self.every(self.num_timesteps):
+            atomic_save(self.model, self.run_dir / f"rl_model_{self.num_timesteps}_steps.zip")
+            if self.save_replay_buffer:
+                atomic_save_replay_buffer(self.model, self.run_dir / f"replay_buffer_{self.num_timesteps}_steps.pkl")
+        return True
+
+
+# ------------------------------------------------------------------------------------------------- training
+
+
+@dataclass
+class TrainSpec:
+    """Everything ``train_run`` needs; the CLI's ``train`` fills it from its flags."""
+
+    algo: str = "magac"
+    env_id: str = "cover-3"
+    log_folder: Path = Path("logs")
+    seed: int = 0
+    params: dict[str, Any] = field(default_factory=dict)  # overrides of the zoo entry (-params, -n, --n-envs)
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    eval_freq: int = 10_000  # agent-steps; <= 0: no periodic evaluation
+    eval_episodes: int = 20
+    final_episodes: int = 200  # whole episodes scored at the end; 0: none
+    save_freq: int = -1
+    save_replay_buffer: bool = False
+    tensorboard_log: str | None = ""  # "": the run folder when tensorboard is installed; None: off
+    device: str = "auto"
+    progress_bar: bool = False
+    trained_agent: Path | None = None  # -i: continue this zip
+    verbose: int = 1
+    argv: list[str] | None = None
+    args: dict[str, Any] | None = None
+
+
+def resolve_config(algo: str, env_id: str, params: dict[str, Any], env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The zoo entry for (algo, env_id) plus overrides, checked: what ``config.yml`` records."""
+    entry, key = hyperparams_for(algo, env_id)
+    config = merge(entry, params)
+    if env_kwargs:
+        config = merge(config, {"env_kwargs": env_kwargs})
+    return check_entry(algo, config, f"zoo/{algo}.yml[{key}] with overrides")
+
+
+def _check_policy_kwargs(model_cls: type[BaseAlgorithm], policy: str, policy_kwargs: dict[str, Any]) -> None:
+    import inspect
+
+    policy_cls = model_cls.policy_aliases.get(policy) if isinstance(policy, str) else policy
+    if policy_cls is None:
+        raise ZooError(f"unknown policy {policy!r} for {model_cls.__name__}; use one of "
+                       f"{', '.join(model_cls.policy_aliases)}")
+    params = inspect.signature(policy_cls.__init__).parameters
+    if any(p.kind == p.VAR_KEYWORD for p in params.values()):
+        return
+    valid = sorted(k for k in params if k not in ("self", "observation_space", "action_space", "lr_schedule"))
+    for key in policy_kwargs:
+        if key not in params:
+            raise ZooError(f"unknown policy_kwargs key {key!r} for {policy_cls.__name__}; valid: {', '.join(valid)}")
+
+
+def _tensorboard(spec: TrainSpec, run_dir: Path) -> str | None:
+    if spec.tensorboard_log is None:
+        return None
+    if spec.tensorboard_log:
+        return str(Path(spec.tensorboard_log) / spec.env_id)
+    try:
+        import tensorboard  # noqa: F401
+    except ImportError:
+        return None
+    return str(run_dir)
+
+
+ACTIVATIONS = {"relu": "ReLU", "tanh": "Tanh", "elu": "ELU", "leaky_relu": "LeakyReLU", "gelu": "GELU",
+               "silu": "SiLU"}
+
+
+def _policy_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """YAML can only name an activation: ``activation_fn: tanh`` -> ``torch.nn.Tanh`` (no ``eval``)."""
+    pk = dict(kwargs.get("policy_kwargs") or {})
+    act = pk.get("activation_fn")
+    if isinstance(act, str):
+        import torch.nn as nn
+
+        name = ACTIVATIONS.get(act.lower().removeprefix("nn."))
+        if name is None:
+            raise ZooError(f"unknown activation_fn {act!r}; use one of {', '.join(ACTIVATIONS)}")
+        pk["activation_fn"] = getattr(nn, name)
+    return {**kwargs, "policy_kwargs": pk} if pk else kwargs
+
+
+def build(spec: TrainSpec, config: dict[str, Any]) -> tuple[BaseAlgorithm, Any]:
+    """The env (``n_envs`` copies, seeded) and the model for a checked config; ``-i`` loads instead."""
+    cls, _ = algo_class(spec.algo)
+    zoo, kwargs = split_entry(spec.algo, config)
+    kwargs = _policy_kwargs(kwargs)
+    _check_policy_kwargs(cls, zoo["policy"], kwargs.get("policy_kwargs", {}))
+    env = make_vec_env(spec.env_id, n_envs=zoo.get("n_envs", 1), seed=spec.seed, **zoo.get("env_kwargs", {}))
+    try:
+        if spec.trained_agent is not None:
+            loaded = {k: v for k, v in spec.params.items() if k not in ("policy_kwargs", *zoo)}
+            model = load_model(spec.algo, spec.trained_agent, env=env, device=spec.device, **loaded)
+            replay = Path(spec.trained_agent).with_name("replay_buffer.pkl")
+            if replay.is_file():
+                model.load_replay_buffer(replay)
+        else:
+            model = cls(zoo["policy"], env, seed=spec.seed, device=spec.device, verbose=0, **kwargs)
+    except BaseException:
+        env.close()
+        raise
+    return model, env
+
+
+def _write_yaml(path: Path, data: Any) -> None:
+    atomic_write(path, lambda p: p.write_text(yaml.safe_dump(data, sort_keys=False, default_flow_style=None)))
+
+
+def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = None,
+              run_dir: Path | None = None) -> dict[str, Any]:
+    """Train one run into rl-zoo's layout (see the module docstring) and return its results.
+
+    Ctrl-C saves the model (atomically) and re-raises ``KeyboardInterrupt`` after writing ``results.json``
+    with ``"interrupted": true``.
+    """
+    config = resolve_config(spec.algo, spec.env_id, spec.params, spec.env_kwargs)
+    if spec.trained_agent is not None:  # continue: the run's own config (when beside the zip) plus overrides
+        previous = Path(spec.trained_agent).with_name("config.yml")
+        if previous.is_file():
+            config = check_entry(spec.algo, merge(yaml.safe_load(previous.read_text()), spec.params), str(previous))
+    model, env = build(spec, config)  # bad input fails here, before a run folder exists
+    run_dir = run_dir or new_run_dir(spec.log_folder, spec.algo, spec.env_id)
+    model.tensorboard_log = _tensorboard(spec, run_dir)
+    n_agents = int(env.num_agents)
+    _write_yaml(run_dir / "config.yml", config)
+    if spec.args is not None:
+        _write_yaml(run_dir / "args.yml", spec.args)
+    (run_dir / "command.txt").write_text(shlex.join(spec.argv if spec.argv is not None else sys.argv) + "\n")
+    callbacks: list[BaseCallback] = [ScoreLogCallback(run_dir / "monitor.csv")]
+    eval_env = None
+    if spec.eval_freq > 0 and spec.eval_episodes > 0:
+        eval_env = make_vec_env(spec.env_id, n_envs=min(10, spec.eval_episodes), seed=EVAL_SEED,
+                                **config.get("env_kwargs", {}))
+        callbacks.append(EvalScoreCallback(eval_env, spec.eval_freq, spec.eval_episodes, run_dir, on_eval,
+                                           verbose=spec.verbose))
+    if spec.save_freq > 0:
+        callbacks.append(CheckpointCallback(spec.save_freq, run_dir, spec.save_replay_buffer))
+    final = run_dir / f"{spec.env_id}.zip"
+    n_timesteps = int(config.get("n_timesteps", 100_000))
+    if spec.verbose:
+        print(f"training {spec.algo} on {spec.env_id}: {n_timesteps} agent-steps = "
+              f"{env_steps_of(n_timesteps, n_agents)} env steps ({n_agents} learning agents, "
+              f"{config.get('n_envs', 1)} env copies), seed {spec.seed} -> {run_dir}", flush=True)
+    t0, interrupted = time.time(), False
+    try:
+        model.learn(n_timesteps, callback=CallbackList(callbacks), progress_bar=spec.progress_bar,
+                    reset_num_timesteps=spec.trained_agent is None, tb_log_name="tensorboard")
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:  # Ctrl-C or an error: the model trained so far is saved, never a half-written zip
+        atomic_save(model, final)
+        if spec.save_replay_buffer:
+            atomic_save_replay_buffer(model, run_dir / "replay_buffer.pkl")
+        if eval_env is not None:
+            eval_env.close()
+    wall = time.time() - t0
+    result: dict[str, Any] = {"algo": spec.algo, "env_id": spec.env_id, "seed": spec.seed, "model": str(final),
+                              "timesteps": int(model.num_timesteps),
+                              "env_steps": int(env_steps_of(model.num_timesteps, n_agents)),
+                              "n_agents": n_agents, "wall_time_s": round(wall, 1), "interrupted": interrupted}
+    if not interrupted and spec.final_episodes > 0:
+        scores = score(model, spec.env_id, spec.final_episodes, **config.get("env_kwargs", {}))
+        result.update(score=float(scores.mean()), score_ci=confidence_interval(scores), score_std=float(scores.std()),
+                      n_episodes=len(scores))
     env.close()
-    return {"model": path, "monitor": out / "monitor.csv", "score": float(scores.mean()),
-            "score_ci": confidence_interval(scores), "random": float(rand.mean()),
-            "random_ci": confidence_interval(rand), "episodes": len(log.rows)}
+    atomic_write(run_dir / "results.json", lambda p: p.write_text(json.dumps(result, indent=1) + "\n"))
+    result["run_dir"] = run_dir
+    if interrupted:
+        print(f"interrupted: model saved to {final}", file=sys.stderr, flush=True)
+        raise KeyboardInterrupt
+    return result
 
 
 def plot_monitor(monitor_csv: Path, png: Path, title: str, lines: dict[str, float] | None = None,
                  window: int = 40) -> Path:
     """A learning curve from ``monitor.csv``: episode scores, their rolling mean, and reference lines."""
-    import matplotlib
+    from .plotting import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     data = np.genfromtxt(monitor_csv, delimiter=",", names=True)
     x, r = np.atleast_1d(data["env_steps"]), np.atleast_1d(data["r"])
     fig, ax = plt.subplots(figsize=(7, 4))

@@ -70,6 +70,7 @@ class ScoreLogCallback(BaseCallback):
                        "env_steps": self.num_timesteps // n}
                 self.rows.append(row)
                 self._writer.writerow(row)
+                self._file.flush()
         return True
 
     def _on_training_end(self) -> None:

@@ -1,0 +1,198 @@
+"""The zoo: algorithms by name, their YAML hyperparameters, and ``key:value`` overrides from the command line.
+
+``zoo/<algo>.yml`` maps env ids (``cover-3``, ``tag-3v1``, ...) and ``default`` to entries whose keys are
+the algorithm's constructor arguments plus the zoo keys below. Files are read with ``yaml.safe_load``
+only; values from the command line are parsed the same way (``-params gamma:0.95 policy_kwargs:"{hidden_dim:
+64}"``). Every key and value type is checked against the algorithm's signature before anything runs.
+"""
+
+from __future__ import annotations
+
+import inspect
+import types
+import typing
+from collections.abc import Callable
+from importlib import resources
+from typing import Any
+
+import yaml
+from stable_baselines3 import SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
+
+from .magac import MAGAC
+
+# name -> (class, default policy); issue 5's baselines register here too
+ALGOS: dict[str, tuple[type[BaseAlgorithm], str]] = {
+    "magac": (MAGAC, "GraphPolicy"),
+    "sac": (SAC, "MlpPolicy"),
+}
+# keys of a zoo entry that are not constructor arguments
+ZOO_KEYS = {
+    "n_timesteps": "the budget in SB3 timesteps = agent-steps (env steps x learning agents)",
+    "n_envs": "env copies stepped together (each gives N slots)",
+    "policy": "the policy name (default: the algorithm's own)",
+    "env_kwargs": "a mapping of keyword arguments for the env id",
+}
+# constructor arguments the zoo does not set (the CLI does)
+NOT_FROM_ZOO = {"self", "env", "policy", "tensorboard_log", "verbose", "seed", "device", "_init_setup_model"}
+
+
+class ZooError(ValueError):
+    """A zoo file, entry, key or value that cannot be used; the message says which and what would do."""
+
+
+def algo_class(algo: str) -> tuple[type[BaseAlgorithm], str]:
+    """``"magac"`` -> (``MAGAC``, ``"GraphPolicy"``); an unknown name lists the known ones."""
+    try:
+        return ALGOS[algo.lower()]
+    except KeyError:
+        raise ZooError(f"unknown algo {algo!r}; use one of {', '.join(sorted(ALGOS))}") from None
+
+
+def _hints(fn: Callable[..., Any]) -> dict[str, Any]:
+    from stable_baselines3.common import type_aliases
+    from stable_baselines3.common.vec_env import VecEnv
+
+    try:  # SB3's aliases name VecEnv as a forward reference
+        return typing.get_type_hints(fn, localns={**vars(type_aliases), "VecEnv": VecEnv})
+    except Exception:  # unresolvable annotations: types are then not checked
+        return {}
+
+
+def _parameters(fn: Callable[..., Any]) -> dict[str, inspect.Parameter]:
+    return {k: p for k, p in inspect.signature(fn).parameters.items()
+            if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)}
+
+
+def valid_keys(algo: str) -> list[str]:
+    """Every key a zoo entry of ``algo`` may have."""
+    cls, _ = algo_class(algo)
+    return sorted((set(_parameters(cls.__init__)) - NOT_FROM_ZOO) | set(ZOO_KEYS))
+
+
+def _accepts(tp: Any, value: Any) -> bool:
+    """Whether a YAML value fits the annotation ``tp`` (ints pass for floats; callables are not checked)."""
+    if tp is Any or tp is None:
+        return True
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        return any(_accepts(t, value) for t in typing.get_args(tp))
+    if tp is type(None):
+        return value is None
+    if origin is not None:
+        tp = origin
+    if tp is Callable:
+        return callable(value)
+    if not isinstance(tp, type):
+        return True
+    if tp is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if tp is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if tp is tuple:
+        return isinstance(value, (tuple, list))
+    if issubclass(tp, dict):
+        return isinstance(value, dict)
+    try:
+        return isinstance(value, tp)
+    except TypeError:
+        return True
+
+
+def check_entry(algo: str, entry: dict[str, Any], where: str) -> dict[str, Any]:
+    """Raise ``ZooError`` naming the first unknown key or mistyped value of ``entry``; return it."""
+    if not isinstance(entry, dict):
+        raise ZooError(f"{where}: an entry must be a mapping of key: value, got {type(entry).__name__}")
+    cls, _ = algo_class(algo)
+    allowed = valid_keys(algo)
+    hints, params = _hints(cls.__init__), _parameters(cls.__init__)
+    for key, value in entry.items():
+        if key not in allowed:
+            raise ZooError(f"{where}: unknown key {key!r} for {algo}; valid keys: {', '.join(allowed)}")
+        if key in ("env_kwargs", "policy_kwargs") and not isinstance(value, dict):
+            raise ZooError(f"{where}: {key} must be a mapping (e.g. {key}: {{hidden_dim: 64}}), got {value!r}")
+        if key in ("n_timesteps", "n_envs") and (not isinstance(value, int) or isinstance(value, bool) or value < 1):
+            raise ZooError(f"{where}: {key} must be a positive integer, got {value!r}")
+        if key == "policy" and not isinstance(value, str):
+            raise ZooError(f"{where}: policy must be a policy name, got {value!r}")
+        if key in params and key in hints and not _accepts(hints[key], value):
+            raise ZooError(f"{where}: {key}={value!r} has the wrong type ({type(value).__name__}); "
+                           f"{algo} expects {_type_name(hints[key])} (default {params[key].default!r})")
+    return entry
+
+
+def _type_name(tp: Any) -> str:
+    return str(tp).replace("typing.", "") if not isinstance(tp, type) else tp.__name__
+
+
+def zoo_file(algo: str) -> str:
+    """The text of ``zoo/<algo>.yml`` shipped with the package."""
+    algo_class(algo)
+    path = resources.files("sb3_magac.zoo") / f"{algo.lower()}.yml"
+    if not path.is_file():
+        raise ZooError(f"no zoo file for {algo!r} (looked for {path}); algorithms with one: "
+                       f"{', '.join(zoo_algos())}")
+    return path.read_text()
+
+
+def zoo_algos() -> list[str]:
+    """Algorithms that ship a ``zoo/<algo>.yml``."""
+    return sorted(a for a in ALGOS if (resources.files("sb3_magac.zoo") / f"{a}.yml").is_file())
+
+
+def load_zoo(algo: str) -> dict[str, dict[str, Any]]:
+    """All entries of ``zoo/<algo>.yml`` (``yaml.safe_load``), each checked."""
+    try:
+        data = yaml.safe_load(zoo_file(algo))
+    except yaml.YAMLError as err:
+        raise ZooError(f"zoo/{algo}.yml is not valid YAML: {err}") from None
+    if not isinstance(data, dict):
+        raise ZooError(f"zoo/{algo}.yml must map env ids to entries")
+    return {env: check_entry(algo, entry or {}, f"zoo/{algo}.yml[{env}]") for env, entry in data.items()}
+
+
+def hyperparams_for(algo: str, env_id: str) -> tuple[dict[str, Any], str]:
+    """The zoo entry for ``env_id`` (else ``default``) and which key it came from."""
+    zoo = load_zoo(algo)
+    key = env_id if env_id in zoo else "default"
+    if key not in zoo:
+        raise ZooError(f"zoo/{algo}.yml has no entry for {env_id!r} and no 'default'; entries: {', '.join(zoo)}")
+    return dict(zoo[key]), key
+
+
+def parse_overrides(pairs: list[str] | None, what: str = "-params") -> dict[str, Any]:
+    """``["gamma:0.95", "policy_kwargs:{hidden_dim: 64}"]`` -> a dict; values are YAML (``yaml.safe_load``)."""
+    out: dict[str, Any] = {}
+    for pair in pairs or []:
+        key, sep, text = pair.partition(":")
+        if not sep or not key:
+            raise ZooError(f"{what}: expected key:value, got {pair!r} (e.g. {what} gamma:0.95)")
+        try:
+            out[key.strip()] = yaml.safe_load(text) if text.strip() else None
+        except yaml.YAMLError as err:
+            raise ZooError(f"{what}: the value of {key!r} is not valid YAML ({text!r}): {err}") from None
+    return out
+
+
+def merge(entry: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """The entry with ``overrides`` applied; mappings (``policy_kwargs``, ``env_kwargs``) merge key by key."""
+    out = dict(entry)
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = {**out[key], **value}
+        else:
+            out[key] = value
+    return out
+
+
+def split_entry(algo: str, config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(zoo keys, constructor kwargs) of a checked entry; ``policy`` is filled with the algorithm's default."""
+    _, policy = algo_class(algo)
+    zoo = {k: config[k] for k in ZOO_KEYS if k in config}
+    zoo.setdefault("policy", policy)
+    return zoo, {k: v for k, v in config.items() if k not in ZOO_KEYS}
+
+
+def dump_entry(config: dict[str, Any]) -> str:
+    """A zoo entry as YAML, keys in the file's order."""
+    return yaml.safe_dump(config, sort_keys=False, default_flow_style=None)

@@ -1,0 +1,266 @@
+"""End to end through the real ``sb3-magac`` console script, in a temporary folder (issue 4)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from sb3_magac.hyperparams import ALGOS, hyperparams_for, load_zoo, merge, zoo_algos
+
+SCRIPT = Path(sys.executable).with_name("sb3-magac")
+ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONUNBUFFERED": "1"}
+# a few thousand agent-steps with a small net: seconds, not minutes
+FAST = ["-params", "learning_starts:300", "policy_kwargs:{hidden_dim: 32, net_arch: [32, 32]}"]
+
+
+def cli(*args: str, cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess:
+    assert SCRIPT.is_file(), f"console script {SCRIPT} not installed (pip install -e .)"
+    return subprocess.run([str(SCRIPT), *args], cwd=cwd, env=ENV, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One short ``train`` run shared by the tests that read its logs."""
+    cwd = tmp_path_factory.mktemp("cli")
+    res = cli("train", "--env", "cover-3", "-n", "3000", "--seed", "3", "--eval-freq", "1500", "--eval-episodes", "10",
+              "--final-episodes", "20", "--save-freq", "1500", *FAST, "gamma:0.95", "--no-progress", cwd=cwd)
+    assert res.returncode == 0, res.stderr
+    return cwd
+
+
+def test_train_writes_rl_zoo_layout(trained: Path) -> None:
+    run = trained / "logs" / "magac" / "cover-3_1"
+    for name in ("cover-3.zip", "best_model.zip", "rl_model_1500_steps.zip", "rl_model_3000_steps.zip",
+                 "evaluations.npz", "monitor.csv", "config.yml", "args.yml", "command.txt", "results.json"):
+        assert (run / name).is_file(), name
+    assert list(run.glob("tensorboard_1/events.out.tfevents.*")), "no tensorboard events"
+    assert not list(run.glob(".*tmp*")), "a temporary file was left behind"
+    with np.load(run / "evaluations.npz") as ev:
+        assert ev["timesteps"].tolist() == [1500, 3000]
+        assert ev["env_steps"].tolist() == [500, 1000]
+        assert ev["results"].shape == (2, 10)
+    rows = (run / "monitor.csv").read_text().splitlines()
+    assert rows[0] == "r,l,t,env_steps" and len(rows) - 1 == 1000 // 25  # every episode of 2 copies
+    res = json.loads((run / "results.json").read_text())
+    assert res["timesteps"] == 3000 and res["n_episodes"] == 20 and np.isfinite(res["score"])
+    assert "sb3-magac train --env cover-3" in (run / "command.txt").read_text()
+    assert yaml.safe_load((run / "args.yml").read_text())["seed"] == 3
+
+
+def test_config_is_the_zoo_entry_plus_overrides(trained: Path) -> None:
+    entry, _ = hyperparams_for("magac", "cover-3")
+    expected = merge(entry, {"n_timesteps": 3000, "learning_starts": 300, "gamma": 0.95,
+                             "policy_kwargs": {"hidden_dim": 32, "net_arch": [32, 32]}})
+    config = yaml.safe_load((trained / "logs" / "magac" / "cover-3_1" / "config.yml").read_text())
+    assert config == expected
+    assert config["policy_kwargs"]["n_graph_layers"] == entry["policy_kwargs"]["n_graph_layers"]  # merged, kept
+
+
+def test_evaluate_prints_a_score_with_ci(trained: Path) -> None:
+    res = cli("evaluate", "--env", "cover-3", "--n-episodes", "20", cwd=trained)
+    assert res.returncode == 0, res.stderr
+    assert "cover-3.zip on cover-3: score" in res.stdout and "(95% CI, 20 episodes" in res.stdout
+    best = cli("evaluate", "--env", "cover-3", "--load-best", "--n-episodes", "10", cwd=trained)
+    assert best.returncode == 0 and "best_model.zip" in best.stdout, best.stderr
+
+
+def test_enjoy_records_a_gif(trained: Path) -> None:
+    res = cli("enjoy", "--env", "cover-3", "--record", "x.gif", "--n-episodes", "1", cwd=trained)
+    assert res.returncode == 0, res.stderr
+    from PIL import Image
+
+    with Image.open(trained / "x.gif") as gif:
+        assert gif.format == "GIF" and gif.n_frames > 10  # up to 26: the reset frame and 25 steps
+        assert np.asarray(gif.convert("RGB")).std() > 0  # not a blank frame
+    rec = cli("record-video", "--env", "cover-3", "--load-checkpoint", "1500", cwd=trained)
+    assert rec.returncode == 0, rec.stderr
+    assert list((trained / "logs" / "magac" / "cover-3_1" / "videos").glob("*.gif"))
+
+
+def test_plot_writes_png_and_table(trained: Path) -> None:
+    res = cli("plot", "--env", "cover-3", "-o", "fig.png", "--random-episodes", "20", cwd=trained)
+    assert res.returncode == 0, res.stderr
+    png = trained / "fig.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "| magac |" in (trained / "fig.md").read_text()
+    rows = (trained / "fig.csv").read_text().splitlines()
+    assert rows[0].startswith("env_id,algo,seeds,score,ci95") and rows[1].startswith("cover-3,magac,1,")
+
+
+def test_train_continues_from_a_zip(trained: Path) -> None:
+    res = cli("train", "--env", "cover-3", "-i", "logs/magac/cover-3_1/cover-3.zip", "-n", "1500", "--eval-freq",
+              "1500", "--eval-episodes", "5", "--final-episodes", "5", "--no-progress", cwd=trained)
+    assert res.returncode == 0, res.stderr
+    run = sorted((trained / "logs" / "magac").glob("cover-3_*"))[-1]
+    assert json.loads((run / "results.json").read_text())["timesteps"] == 4500
+    with np.load(run / "evaluations.npz") as ev:  # the rhythm continues: one evaluation at 4500
+        assert ev["timesteps"].tolist() == [4500]
+
+
+@pytest.mark.parametrize("algo", sorted(ALGOS))
+def test_every_zoo_entry_builds(algo: str) -> None:
+    from sb3_magac.experiment import TrainSpec, build, resolve_config
+
+    assert algo in zoo_algos(), f"zoo/{algo}.yml missing"
+    zoo = load_zoo(algo)
+    for env_id in ("cover-3", "cover-10", "formation-3", "formation-10", "tag-3v1", "tag-6v2", "default"):
+        assert env_id in zoo, f"zoo/{algo}.yml has no {env_id} entry"
+    for env_id in zoo:
+        target = "cover-3" if env_id == "default" else env_id
+        config = resolve_config(algo, target, {"buffer_size": 1000}, {})
+        model, env = build(TrainSpec(algo=algo, env_id=target), config)
+        try:
+            assert model.n_envs == env.num_envs == config.get("n_envs", 1) * env.num_agents
+            obs = env.reset()
+            actions, _ = model.predict(obs)
+            assert actions.shape == (env.num_envs, *env.action_space.shape)
+        finally:
+            env.close()
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["train", "--algo", "nope"], "unknown algo 'nope'; use one of"),
+    (["train", "--env", "cover"], "unknown env id 'cover'"),
+    (["train", "-params", "gama:0.9"], "unknown key 'gama' for magac; valid keys:"),
+    (["train", "-params", "batch_size:lots"], "batch_size='lots' has the wrong type (str)"),
+    (["train", "-params", "policy_kwargs:{hiden: 3}"], "unknown policy_kwargs key 'hiden' for GraphPolicy"),
+    (["train", "--env-kwargs", "colour:1"], "unknown kwarg(s) ['colour'] for env 'cover-3'"),
+    (["train", "-i", "missing.zip"], "-i: model file missing.zip not found"),
+    (["evaluate", "--model", "missing.zip"], "model file missing.zip not found"),
+    (["evaluate", "--env", "cover-3"], "no runs of magac on cover-3"),
+    (["evaluate", "--model", "bad.zip"], "bad.zip is not a model zip"),
+    (["enjoy", "--model", "bad.zip", "--record", "x.avi"], "bad.zip is not a model zip"),
+    (["tune", "--sampler", "grid", "-n", "10"], "unknown sampler 'grid'"),
+    (["plot", "--env", "cover-3"], "no finished runs for cover-3"),
+    (["train", "--n-envs", "two"], "argument --n-envs: invalid int value: 'two'"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path: Path, args: list[str], message: str) -> None:
+    (tmp_path / "bad.zip").write_bytes(b"not a zip")
+    res = cli(*args, cwd=tmp_path, timeout=120)
+    assert res.returncode == 2, (res.stdout, res.stderr)
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
+    assert message in lines[0], lines[0]
+    assert not (tmp_path / "logs" / "magac").exists() or not any((tmp_path / "logs" / "magac").iterdir())
+
+
+def test_ctrl_c_saves_the_model(tmp_path: Path) -> None:
+    proc = subprocess.Popen([str(SCRIPT), "train", "--env", "cover-3", "-n", "1000000", "--eval-freq", "-1",
+                             "--no-progress", *FAST], cwd=tmp_path, env=ENV, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    monitor = tmp_path / "logs" / "magac" / "cover-3_1" / "monitor.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline and (not monitor.is_file() or len(monitor.read_text().splitlines()) < 30):
+        time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    zip_path = monitor.with_name("cover-3.zip")
+    assert zipfile.is_zipfile(zip_path) and "interrupted: model saved to" in err
+    from sb3_magac import MAGAC
+
+    model = MAGAC.load(zip_path)
+    assert model.num_timesteps >= 29 * 25 * 3  # 29 episodes of 25 env steps, 3 agents
+    assert json.loads(monitor.with_name("results.json").read_text())["interrupted"] is True
+
+
+def test_atomic_write_keeps_the_old_file_when_interrupted(tmp_path: Path) -> None:
+    from sb3_magac.experiment import atomic_write
+
+    target = tmp_path / "model.zip"
+    target.write_bytes(b"good")
+
+    def half_written(path: Path) -> None:
+        path.write_bytes(b"trunc")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write(target, half_written)
+    assert target.read_bytes() == b"good" and [p.name for p in tmp_path.iterdir()] == ["model.zip"]
+
+
+# ------------------------------------------------------------------------------------------- shared tuning
+
+TUNE = ["tune", "--env", "cover-3", "-n", "600", "--n-trials", "2", "--n-evaluations", "2", "--eval-episodes", "5",
+        "--n-startup-trials", "2", "-params", "learning_starts:100", "policy_kwargs:{hidden_dim: 16, net_arch: [16]}"]
+
+
+def _two_workers(tmp_path: Path, storage: list[str]) -> None:
+    procs = [subprocess.Popen([str(SCRIPT), *TUNE, "--seed", str(i), *storage, "--study-name", "shared"],
+                              cwd=tmp_path, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for i in range(2)]
+    for p in procs:
+        out, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err
+        assert "study shared on" in out
+
+
+def _check_study(url: str) -> None:
+    import optuna
+
+    study = optuna.load_study(study_name="shared", storage=url)
+    trials = study.get_trials(deepcopy=False)
+    assert len(trials) == 4  # 2 workers x 2 trials: none lost, none duplicated
+    assert sorted(t.number for t in trials) == [0, 1, 2, 3]
+    assert all(t.state.name in ("COMPLETE", "PRUNED") for t in trials), [t.state for t in trials]
+    assert len({t.user_attrs["worker"] for t in trials}) == 2  # both workers took trials
+
+
+def test_tune_two_processes_share_the_sqlite_default(tmp_path: Path) -> None:
+    _two_workers(tmp_path, [])
+    db = tmp_path / "logs" / "tune.db"
+    assert db.is_file()
+    _check_study(f"sqlite:///{db}")
+    study_dir = tmp_path / "logs" / "magac" / "tune_shared"
+    assert len((study_dir / "trials.csv").read_text().splitlines()) == 5
+    best = yaml.safe_load((study_dir / "best.yml").read_text())
+    assert set(best) == {"cover-3"} and best["cover-3"]["n_timesteps"] == 600
+    assert (study_dir / "best.yml").read_text().startswith("# magac on cover-3: best of")
+
+
+def _postgres_url() -> str | None:
+    url = os.environ.get("SB3_MAGAC_TEST_POSTGRES")
+    if url:
+        return url
+    if os.environ.get("SB3_MAGAC_REQUIRE_POSTGRES"):
+        pytest.fail("SB3_MAGAC_REQUIRE_POSTGRES is set but SB3_MAGAC_TEST_POSTGRES (a server URL) is not")
+    return None
+
+
+def test_tune_two_processes_share_a_postgres_study(tmp_path: Path) -> None:
+    url = _postgres_url()
+    if url is None:
+        pytest.skip("no PostgreSQL server: run .ci/postgres.sh and set SB3_MAGAC_TEST_POSTGRES to its URL")
+    psycopg = pytest.importorskip("psycopg")
+    name = f"sb3magac_test_{os.getpid()}_{int(time.time())}"
+    admin = psycopg.connect(url, autocommit=True)
+    admin.execute(f"CREATE DATABASE {name}")
+    db_url = url.rsplit("/", 1)[0] + f"/{name}"
+    try:
+        _two_workers(tmp_path, ["--storage", db_url])
+        _check_study(db_url)
+        assert not (tmp_path / "logs" / "tune.db").exists()
+    finally:
+        admin.execute(f"DROP DATABASE IF EXISTS {name} WITH (FORCE)")
+        admin.close()
+
+
+def test_console_script_and_module_agree(tmp_path: Path) -> None:
+    a = cli("--help", cwd=tmp_path)
+    b = subprocess.run([sys.executable, "-m", "sb3_magac", "--help"], cwd=tmp_path, env=ENV, capture_output=True,
+                       text=True)
+    assert a.returncode == b.returncode == 0 and a.stdout == b.stdout
+    for verb in ("train", "evaluate", "enjoy", "record-video", "plot", "tune"):
+        assert verb in a.stdout
+    assert shutil.which("sb3-magac", path=str(SCRIPT.parent))
