@@ -2,7 +2,11 @@
 
 from .common.buffers import MultiAgentReplayBuffer
 from .common.off_policy import MultiAgentOffPolicyAlgorithm
+from .maac import MAAC, MAACPolicy
+from .maddpg import MADDPG, MADDPGPolicy
 from .magac import MAGAC, GraphPolicy
+from .masac import MASAC, MASACPolicy
 
 __version__ = "0.1.0"
-__all__ = ["MAGAC", "GraphPolicy", "MultiAgentOffPolicyAlgorithm", "MultiAgentReplayBuffer", "__version__"]
+__all__ = ["MAAC", "MADDPG", "MAGAC", "MASAC", "GraphPolicy", "MAACPolicy", "MADDPGPolicy", "MASACPolicy",
+           "MultiAgentOffPolicyAlgorithm", "MultiAgentReplayBuffer", "__version__"]

@@ -176,8 +176,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
     """Learning curves (mean and 95% band over seeds) and the final-score table, markdown and CSV."""
     from .plotting import collect, final_table, plot_curves, write_table
 
-    per_algo = collect(Path(args.log_folder), args.env, [a.lower() for a in args.algo] if args.algo else None)
-    out = Path(args.output) if args.output else Path(args.log_folder) / f"{args.env}_curves.png"
+    folders = [Path(f) for f in args.log_folder]
+    per_algo = collect(folders, args.env, [a.lower() for a in args.algo] if args.algo else None)
+    out = Path(args.output) if args.output else folders[0] / f"{args.env}_curves.png"
     lines = {}
     if args.random_episodes > 0:
         from .wrappers import make_vec_env
@@ -209,6 +210,48 @@ def cmd_tune(args: argparse.Namespace) -> int:
         print(f"best: {res['best_value']:.2f} with {res['best_params']}\nbest entry: {res['best_yml']}")
     print(f"trials: {res['trials_csv']}", flush=True)
     return 0
+
+
+def _budget(text: str) -> int:
+    """``paper`` (5000 episodes) or a number of episodes."""
+    from .benchmark import PAPER_EPISODES
+
+    if text == "paper":
+        return PAPER_EPISODES
+    if text.isdigit() and int(text) > 0:
+        return int(text)
+    raise argparse.ArgumentTypeError(f"--budget must be 'paper' or a number of episodes, got {text!r}")
+
+
+def cmd_benchmark(args: argparse.Namespace) -> int:
+    """The grid of algorithms x env ids x seeds, from a shared queue; then Table 2 and the figures."""
+    from .benchmark import BenchmarkSpec, benchmark, transfer_spec
+
+    _threads(args.threads)
+    spec = BenchmarkSpec(algos=[a.lower() for a in args.algos], envs=args.envs, seeds=args.seeds,
+                         episodes=args.budget, log_folder=Path(args.log_folder), eval_episodes=args.eval_episodes,
+                         curve_evals=args.curve_evals, curve_episodes=args.curve_episodes,
+                         checkpoints=args.checkpoints, storage=args.storage, study_name=args.study_name,
+                         heartbeat=args.heartbeat,
+                         env_kwargs=parse_overrides(args.env_kwargs, "--env-kwargs"), device=args.device)
+    if args.transfer:
+        spec = transfer_spec(spec)
+    worker_argv = None
+    if args.workers > 1:
+        argv = [a for a in sys.argv[1:]]
+        i = argv.index("--workers") if "--workers" in argv else -1
+        if i >= 0:
+            del argv[i:i + 2]
+        worker_argv = [sys.executable, "-m", "sb3_magac", *argv, "--worker"]
+    res = benchmark(spec, args.workers, args.worker, worker_argv)
+    print(f"benchmark on {res['storage']}: {res['added']} runs queued now, {res['ran']} run by this worker")
+    if "table" in res:
+        print(Path(res["table"]).read_text(), end="")
+        print(f"table:   {res['table']}, {res['csv']}\nfigures: {', '.join(str(p) for p in res['figures'])}")
+    if "transfer" in res:
+        print(Path(res["transfer"]).read_text(), end="")
+        print(f"transfer: {res['transfer']}, {res['transfer_csv']}")
+    return 1 if res["failed_workers"] else 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -298,7 +341,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec.set_defaults(func=cmd_record, render=False)
 
     plot = sub.add_parser("plot", help="learning curves over seeds and the final-score table")
-    plot.add_argument("-f", "--log-folder", default="logs")
+    plot.add_argument("-f", "--log-folder", nargs="+", default=["logs"], help="one or more logs folders")
     plot.add_argument("--env", default="cover-3")
     plot.add_argument("--algo", nargs="+", help="algorithms to show (default: all found)")
     plot.add_argument("-o", "--output", help="the PNG (default: <log_folder>/<env>_curves.png); .md/.csv beside")
@@ -323,6 +366,29 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--sampler-seed", type=int)
     tune.add_argument("--verbose", type=int, default=0)
     tune.set_defaults(func=cmd_tune)
+
+    bench = sub.add_parser("benchmark", help="algorithms x envs x seeds from a shared queue; Table 2 and figures")
+    bench.add_argument("--algos", nargs="+", default=["magac", "magac-dd", "masac", "maac", "maddpg", "sac"])
+    bench.add_argument("--envs", nargs="+", default=["cover-3", "formation-3", "tag-3v1"])
+    bench.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    bench.add_argument("--budget", type=_budget, default="paper", help="'paper' (5000 episodes) or episodes")
+    bench.add_argument("-f", "--log-folder", default="logs/benchmark")
+    bench.add_argument("--eval-episodes", type=int, default=1000, help="final episodes per run (the paper: 1000)")
+    bench.add_argument("--curve-evals", type=int, default=10, help="evaluations per run for the curves")
+    bench.add_argument("--curve-episodes", type=int, default=20)
+    bench.add_argument("--checkpoints", type=int, default=5, help="resume points per run")
+    bench.add_argument("--storage", help="optuna storage URL (default: sqlite in the logs folder)")
+    bench.add_argument("--study-name", default="benchmark")
+    bench.add_argument("--heartbeat", type=int, default=30, help="seconds; dead workers' runs return after 4")
+    bench.add_argument("--workers", type=int, default=1, help="worker processes on this machine")
+    bench.add_argument("--worker", action="store_true", help="only work on the queue (another machine)")
+    bench.add_argument("--transfer", action="store_true",
+                       help="MAGAC on cover/formation-{3,5,10} with fixed-size observations; the N=3 models "
+                            "run untouched at every N (logs in <log_folder>/transfer)")
+    bench.add_argument("--env-kwargs", nargs="+", metavar="KEY:VALUE")
+    bench.add_argument("--device", default="auto")
+    bench.add_argument("--threads", type=int, default=1)
+    bench.set_defaults(func=cmd_benchmark)
 
     demo = sub.add_parser("demo", help="a short MAGAC run on cover-3: model zip, score, learning curve")
     demo.add_argument("--env", default="cover-3")

@@ -159,6 +159,24 @@ def model_path(run_dir: Path, env_id: str, load_best: bool = False, load_checkpo
     return path
 
 
+def checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
+    """The checkpoints of a run, as (agent-steps, zip), oldest first."""
+    found = []
+    for p in Path(run_dir).glob("rl_model_*_steps.zip"):
+        m = re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name)
+        if m:
+            found.append((int(m[1]), p))
+    return sorted(found)
+
+
+def replay_buffer_beside(zip_path: Path) -> Path:
+    """The replay buffer saved with a zip: ``replay_buffer_<T>_steps.pkl`` for a checkpoint, else
+    ``replay_buffer.pkl``."""
+    m = re.fullmatch(r"rl_model_(\d+)_steps\.zip", Path(zip_path).name)
+    name = f"replay_buffer_{m[1]}_steps.pkl" if m else "replay_buffer.pkl"
+    return Path(zip_path).with_name(name)
+
+
 def load_model(algo: str, path: Path, env: Any = None, device: str = "auto", **kwargs: Any) -> BaseAlgorithm:
     """``<Algo>.load`` with a one-line error for a file that is missing, not a zip, or truncated."""
     import zipfile
@@ -212,6 +230,17 @@ class EvalScoreCallback(BaseCallback):
         self.results: list[np.ndarray] = []
         self.every = Every(self.eval_freq)
 
+    def _init_callback(self) -> None:
+        """Continuing in the same run folder (a resumed benchmark run): keep the evaluations so far."""
+        path = None if self.run_dir is None else self.run_dir / "evaluations.npz"
+        if path is not None and path.is_file():
+            with np.load(path) as old:
+                keep = old["timesteps"] <= self.model.num_timesteps
+                if keep.any() and old["results"].shape[1] == self.n_episodes:
+                    self.timesteps = [int(t) for t in old["timesteps"][keep]]
+                    self.results = list(old["results"][keep])
+                    self.best = float(np.max(old["results"][keep].mean(axis=1)))
+
     def _on_step(self) -> bool:
         return self.evaluate() if self.every(self.num_timesteps) else True
 
@@ -244,16 +273,21 @@ class EvalScoreCallback(BaseCallback):
 class CheckpointCallback(BaseCallback):
     """``rl_model_<T>_steps.zip`` every ``save_freq`` agent-steps, written atomically (SB3's writes in place)."""
 
-    def __init__(self, save_freq: int, run_dir: Path, save_replay_buffer: bool = False) -> None:
+    def __init__(self, save_freq: int, run_dir: Path, save_replay_buffer: bool = False,
+                 keep: int | None = None) -> None:
         super().__init__()
-        self.run_dir, self.save_replay_buffer = Path(run_dir), save_replay_buffer
+        self.run_dir, self.save_replay_buffer, self.keep = Path(run_dir), save_replay_buffer, keep
         self.every = Every(int(save_freq))
 
     def _on_step(self) -> bool:
         if self.every(self.num_timesteps):
-            atomic_save(self.model, self.run_dir / f"rl_model_{self.num_timesteps}_steps.zip")
+            path = atomic_save(self.model, self.run_dir / f"rl_model_{self.num_timesteps}_steps.zip")
             if self.save_replay_buffer:
-                atomic_save_replay_buffer(self.model, self.run_dir / f"replay_buffer_{self.num_timesteps}_steps.pkl")
+                atomic_save_replay_buffer(self.model, replay_buffer_beside(path))
+            if self.keep:  # drop older ones only after the new one is complete
+                for _, old in checkpoints(self.run_dir)[:-self.keep]:
+                    replay_buffer_beside(old).unlink(missing_ok=True)
+                    old.unlink(missing_ok=True)
         return True
 
 
@@ -275,6 +309,7 @@ class TrainSpec:
     final_episodes: int = 200  # whole episodes scored at the end; 0: none
     save_freq: int = -1
     save_replay_buffer: bool = False
+    keep_checkpoints: int | None = None  # keep only the last K checkpoints (None: all)
     tensorboard_log: str | None = ""  # "": the run folder when tensorboard is installed; None: off
     device: str = "auto"
     progress_bar: bool = False
@@ -350,7 +385,7 @@ def build(spec: TrainSpec, config: dict[str, Any]) -> tuple[BaseAlgorithm, Any]:
         if spec.trained_agent is not None:
             loaded = {k: v for k, v in spec.params.items() if k not in ("policy_kwargs", *zoo)}
             model = load_model(spec.algo, spec.trained_agent, env=env, device=spec.device, **loaded)
-            replay = Path(spec.trained_agent).with_name("replay_buffer.pkl")
+            replay = replay_buffer_beside(spec.trained_agent)
             if replay.is_file():
                 model.load_replay_buffer(replay)
         else:
@@ -393,7 +428,7 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
         callbacks.append(EvalScoreCallback(eval_env, spec.eval_freq, spec.eval_episodes, run_dir, on_eval,
                                            verbose=spec.verbose))
     if spec.save_freq > 0:
-        callbacks.append(CheckpointCallback(spec.save_freq, run_dir, spec.save_replay_buffer))
+        callbacks.append(CheckpointCallback(spec.save_freq, run_dir, spec.save_replay_buffer, spec.keep_checkpoints))
     final = run_dir / f"{spec.env_id}.zip"
     n_timesteps = int(config.get("n_timesteps", 100_000))
     if spec.verbose:

@@ -19,11 +19,18 @@ import yaml
 from stable_baselines3 import SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 
+from .maac import MAAC
+from .maddpg import MADDPG
 from .magac import MAGAC
+from .masac import MASAC
 
 # name -> (class, default policy); issue 5's baselines register here too
 ALGOS: dict[str, tuple[type[BaseAlgorithm], str]] = {
     "magac": (MAGAC, "GraphPolicy"),
+    "magac-dd": (MAGAC, "GraphPolicy"),  # MAGAC with dual_critic: true in its zoo file
+    "masac": (MASAC, "MlpPolicy"),
+    "maac": (MAAC, "MAACPolicy"),
+    "maddpg": (MADDPG, "MADDPGPolicy"),
     "sac": (SAC, "MlpPolicy"),
 }
 # keys of a zoo entry that are not constructor arguments
@@ -59,15 +66,32 @@ def _hints(fn: Callable[..., Any]) -> dict[str, Any]:
         return {}
 
 
-def _parameters(fn: Callable[..., Any]) -> dict[str, inspect.Parameter]:
-    return {k: p for k, p in inspect.signature(fn).parameters.items()
-            if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)}
+def _parameters(cls: type) -> dict[str, inspect.Parameter]:
+    """Constructor parameters of ``cls``, following ``**kwargs`` up the MRO (a subclass that forwards them)."""
+    out: dict[str, inspect.Parameter] = {}
+    for klass in cls.__mro__:
+        if "__init__" not in vars(klass):
+            continue
+        params = inspect.signature(klass.__init__).parameters
+        out.update({k: p for k, p in params.items() if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
+                    and k not in out})
+        if not any(p.kind == p.VAR_KEYWORD for p in params.values()):
+            break
+    return out
+
+
+def _all_hints(cls: type) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for klass in reversed(cls.__mro__):
+        if "__init__" in vars(klass) and klass is not object:
+            out.update(_hints(klass.__init__))
+    return out
 
 
 def valid_keys(algo: str) -> list[str]:
     """Every key a zoo entry of ``algo`` may have."""
     cls, _ = algo_class(algo)
-    return sorted((set(_parameters(cls.__init__)) - NOT_FROM_ZOO) | set(ZOO_KEYS))
+    return sorted((set(_parameters(cls)) - NOT_FROM_ZOO) | set(ZOO_KEYS))
 
 
 def _accepts(tp: Any, value: Any) -> bool:
@@ -105,7 +129,7 @@ def check_entry(algo: str, entry: dict[str, Any], where: str) -> dict[str, Any]:
         raise ZooError(f"{where}: an entry must be a mapping of key: value, got {type(entry).__name__}")
     cls, _ = algo_class(algo)
     allowed = valid_keys(algo)
-    hints, params = _hints(cls.__init__), _parameters(cls.__init__)
+    hints, params = _all_hints(cls), _parameters(cls)
     for key, value in entry.items():
         if key not in allowed:
             raise ZooError(f"{where}: unknown key {key!r} for {algo}; valid keys: {', '.join(allowed)}")
@@ -168,9 +192,12 @@ def parse_overrides(pairs: list[str] | None, what: str = "-params") -> dict[str,
         if not sep or not key:
             raise ZooError(f"{what}: expected key:value, got {pair!r} (e.g. {what} gamma:0.95)")
         try:
-            out[key.strip()] = yaml.safe_load(text) if text.strip() else None
+            out[key.strip()] = value = yaml.safe_load(text) if text.strip() else None
         except yaml.YAMLError as err:
             raise ZooError(f"{what}: the value of {key!r} is not valid YAML ({text!r}): {err}") from None
+        if isinstance(value, dict) and (glued := [k for k, v in value.items() if v is None and ":" in str(k)]):
+            raise ZooError(f"{what}: {key}:{text} reads {glued[0]!r} as a key; YAML needs a space after the "
+                           f"colon: {key}:{{{str(glued[0]).replace(':', ': ', 1)}, ...}}")
     return out
 
 

@@ -60,17 +60,20 @@ def load_run(path: Path) -> Run | None:
     return Run(path, steps, curve, final, ci, n)
 
 
-def collect(log_folder: Path, env_id: str, algos: list[str] | None = None) -> dict[str, list[Run]]:
-    """Runs per algorithm under ``log_folder`` for ``env_id`` (all algorithms found when ``algos`` is None)."""
+def collect(log_folders: Path | list[Path], env_id: str, algos: list[str] | None = None) -> dict[str, list[Run]]:
+    """Runs per algorithm under the logs folder(s) for ``env_id`` (all algorithms found when ``algos`` is
+    None). With several folders the curves are labelled ``<folder name>/<algo>``."""
     from .experiment import run_dirs
 
-    log_folder = Path(log_folder)
-    names = algos or (sorted(p.name for p in log_folder.iterdir() if p.is_dir()) if log_folder.is_dir() else [])
+    folders = [Path(f) for f in (log_folders if isinstance(log_folders, list) else [log_folders])]
     out: dict[str, list[Run]] = {}
-    for algo in names:
-        runs = [r for _, p in run_dirs(log_folder, algo, env_id) if (r := load_run(p)) is not None]
-        if runs:
-            out[algo] = runs
+    for folder in folders:
+        names = algos or (sorted(p.name for p in folder.iterdir() if p.is_dir()) if folder.is_dir() else [])
+        for algo in names:
+            runs = [r for _, p in run_dirs(folder, algo, env_id) if (r := load_run(p)) is not None]
+            if runs:
+                out[f"{folder.name}/{algo}" if len(folders) > 1 else algo] = runs
+    log_folder = ", ".join(str(f) for f in folders)
     if not out:
         raise FileNotFoundError(f"no finished runs for {env_id} under {log_folder}"
                                 f"{' for ' + ', '.join(algos) if algos else ''}; train some first "

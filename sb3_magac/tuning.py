@@ -2,8 +2,9 @@
 
 Any number of ``tune`` processes, on any number of machines, share one study through its storage: the
 default is an SQLite file in the logs folder (processes on one machine); a PostgreSQL URL
-(``postgresql://user:pass@host/db``, needs ``psycopg``, in the ``tune`` extra) is shared across machines. Trials send a heartbeat;
-a trial whose worker died is marked failed and re-queued once by the next worker, so no trial is lost.
+(``postgresql://user:pass@host/db``, needs ``psycopg``: the ``tune`` extra) is shared across machines.
+Trials send a heartbeat; a trial whose worker died is marked failed and re-queued once by the next
+worker, so no trial is lost.
 
 Each trial trains one run into ``<log_folder>/<algo>/tune_<study>/trial_<n>/`` (rl-zoo's layout) with the
 sampled hyperparameters merged onto the zoo entry, reports its evaluations to the pruner, and returns the
@@ -34,35 +35,42 @@ def _optuna() -> Any:
     return optuna
 
 
+def _sac_knobs(trial: Any, batch_sizes: list[int]) -> dict[str, Any]:
+    """The SAC update's knobs, shared by every sampler here."""
+    return {
+        "learning_rate": trial.suggest_float("learning_rate", 3e-4, 3e-3, log=True),
+        "gamma": trial.suggest_categorical("gamma", [0.9, 0.95, 0.99]),
+        "batch_size": trial.suggest_categorical("batch_size", batch_sizes),
+        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02]),
+        "ent_coef": trial.suggest_categorical("ent_coef", ["auto", 0.005, 0.01, 0.02, 0.05]),
+    }
+
+
 def sample_magac(trial: Any) -> dict[str, Any]:
     """MAGAC's search space: the SAC update's knobs, the graph's depth and width, the reward split."""
     hidden = trial.suggest_categorical("hidden_dim", [64, 128])
-    return {
-        "learning_rate": trial.suggest_float("learning_rate", 3e-4, 3e-3, log=True),
-        "gamma": trial.suggest_categorical("gamma", [0.9, 0.95, 0.99]),
-        "batch_size": trial.suggest_categorical("batch_size", [64, 128, 256]),
-        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02]),
-        "ent_coef": trial.suggest_categorical("ent_coef", ["auto", 0.005, 0.01, 0.02, 0.05]),
-        "global_reward": trial.suggest_categorical("global_reward", ["team", "reward"]),
-        "policy_kwargs": {"hidden_dim": hidden, "net_arch": [hidden, hidden],
-                          "n_graph_layers": trial.suggest_categorical("n_graph_layers", [0, 1, 3])},
-    }
+    return {**_sac_knobs(trial, [64, 128, 256]),
+            "global_reward": trial.suggest_categorical("global_reward", ["team", "reward"]),
+            "policy_kwargs": {"hidden_dim": hidden, "net_arch": [hidden, hidden],
+                              "n_graph_layers": trial.suggest_categorical("n_graph_layers", [0, 1, 3])}}
+
+
+def sample_masac(trial: Any) -> dict[str, Any]:
+    """MASAC's: MAGAC's without the graph depth."""
+    hidden = trial.suggest_categorical("hidden_dim", [64, 128])
+    return {**_sac_knobs(trial, [64, 128, 256]),
+            "global_reward": trial.suggest_categorical("global_reward", ["team", "reward"]),
+            "policy_kwargs": {"hidden_dim": hidden, "net_arch": [hidden, hidden]}}
 
 
 def sample_sac(trial: Any) -> dict[str, Any]:
-    """SB3 SAC's search space (as rl-zoo's, narrowed to what fits a CPU budget)."""
+    """SB3 SAC's search space (as rl-zoo's, narrowed to what fits a CPU budget); batches count agent rows."""
     width = trial.suggest_categorical("net_width", [64, 128, 256])
-    return {
-        "learning_rate": trial.suggest_float("learning_rate", 3e-4, 3e-3, log=True),
-        "gamma": trial.suggest_categorical("gamma", [0.9, 0.95, 0.99]),
-        "batch_size": trial.suggest_categorical("batch_size", [128, 256, 512]),
-        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02]),
-        "ent_coef": trial.suggest_categorical("ent_coef", ["auto", 0.005, 0.01, 0.02, 0.05]),
-        "policy_kwargs": {"net_arch": [width, width]},
-    }
+    return {**_sac_knobs(trial, [128, 256, 512]), "policy_kwargs": {"net_arch": [width, width]}}
 
 
-SAMPLERS: dict[str, Callable[[Any], dict[str, Any]]] = {"magac": sample_magac, "sac": sample_sac}
+SAMPLERS: dict[str, Callable[[Any], dict[str, Any]]] = {
+    "magac": sample_magac, "magac-dd": sample_magac, "masac": sample_masac, "sac": sample_sac}
 
 
 def default_storage(log_folder: Path) -> str:
@@ -101,7 +109,8 @@ def open_storage(url: str, heartbeat: int = 30, retries: int = 5) -> Any:
 
 
 def make_study(storage_url: str, study_name: str, sampler: str = "tpe", pruner: str = "median",
-               n_startup_trials: int = 5, n_evaluations: int = 4, seed: int | None = None) -> Any:
+               n_startup_trials: int = 5, n_evaluations: int = 4, seed: int | None = None,
+               heartbeat: int = 30) -> Any:
     """Create or join the study ``study_name`` on ``storage_url`` (maximizing the score)."""
     optuna = _optuna()
     samplers = {"tpe": lambda: optuna.samplers.TPESampler(n_startup_trials=n_startup_trials, seed=seed),
@@ -113,7 +122,8 @@ def make_study(storage_url: str, study_name: str, sampler: str = "tpe", pruner: 
         raise ValueError(f"unknown sampler {sampler!r}; use one of {', '.join(samplers)}")
     if pruner not in pruners:
         raise ValueError(f"unknown pruner {pruner!r}; use one of {', '.join(pruners)}")
-    return optuna.create_study(study_name=study_name, storage=open_storage(storage_url), sampler=samplers[sampler](),
+    return optuna.create_study(study_name=study_name, storage=open_storage(storage_url, heartbeat),
+                               sampler=samplers[sampler](),
                                pruner=pruners[pruner](), direction="maximize", load_if_exists=True)
 
 

@@ -9,9 +9,9 @@ import sys
 import numpy as np
 import pytest
 import torch as th
+from helpers import fixed_batch
 
 from sb3_magac import MAGAC
-from sb3_magac.common.buffers import MultiAgentReplayBufferSamples
 from sb3_magac.common.graph import aggregate_others
 from sb3_magac.wrappers import make_vec_env
 
@@ -95,16 +95,6 @@ def test_env_without_layout_is_refused(maker: str) -> None:
             simple_spread_v3.parallel_env(continuous_actions=True)), 1, base_class="stable_baselines3")
     with pytest.raises(TypeError, match="make_vec_env"):
         MAGAC("GraphPolicy", env)
-
-
-def fixed_batch(model: MAGAC, batch: int = 8) -> MultiAgentReplayBufferSamples:
-    g = th.Generator().manual_seed(1)
-    n, d = model.num_agents, model.observation_space.shape[0]
-    return MultiAgentReplayBufferSamples(
-        observations=th.randn(batch, n, d, generator=g), actions=th.rand(batch, n, 5, generator=g) * 2 - 1,
-        next_observations=th.randn(batch, n, d, generator=g),
-        dones=(th.rand(batch, 1, generator=g) < 0.3).float(), rewards=th.randn(batch, n, generator=g),
-        team_rewards=th.randn(batch, n, generator=g), individual_rewards=th.randn(batch, n, generator=g))
 
 
 @pytest.mark.parametrize("dual", [True, False])

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-import numpy as np
 import torch as th
 import torch.nn.functional as F
 from stable_baselines3.common.policies import BasePolicy
@@ -13,12 +12,13 @@ from stable_baselines3.common.utils import polyak_update
 
 from ..common.buffers import MultiAgentReplayBufferSamples
 from ..common.off_policy import MultiAgentOffPolicyAlgorithm
+from ..common.sac import EntropyCoefMixin
 from .policies import GraphPolicy
 
 GLOBAL_REWARDS = ("team", "reward")
 
 
-class MAGAC(MultiAgentOffPolicyAlgorithm):
+class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
     """Graph-based multi-agent SAC with an optional dual critic (MAGAC-DD).
 
     The actor is trained on ``w1 * (global term) + w2 * (local term)`` (eqs. 9-11), ``w2`` starts at 1 and
@@ -51,39 +51,16 @@ class MAGAC(MultiAgentOffPolicyAlgorithm):
         self.dual_critic, self.decay, self.global_reward = dual_critic, decay, global_reward
         self.target_update_interval = target_update_interval
         self.local_weight = 1.0 if dual_critic else 0.0  # w2 (eq. 12); w1 = 1 - w2
-        self.log_ent_coef: th.Tensor | None = None
-        self.ent_coef_optimizer: th.optim.Optimizer | None = None
         super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, buffer_size=buffer_size,
                          learning_starts=learning_starts, batch_size=batch_size, tau=tau, gamma=gamma,
                          train_freq=train_freq, gradient_steps=gradient_steps,
                          stats_window_size=stats_window_size, tensorboard_log=tensorboard_log, verbose=verbose,
                          seed=seed, device=device, sde_support=False, _init_setup_model=_init_setup_model)
 
-    def _setup_model(self) -> None:
-        super()._setup_model()
-        if self.target_entropy == "auto":
-            self.target_entropy = -float(np.prod(self.action_space.shape))
-        self.target_entropy = float(self.target_entropy)
-        if isinstance(self.ent_coef, str):
-            if not self.ent_coef.startswith("auto"):
-                raise ValueError(f"ent_coef must be a float, 'auto' or 'auto_<init>', got {self.ent_coef!r}")
-            init = float(self.ent_coef.split("_")[1]) if "_" in self.ent_coef else 1.0
-            self.log_ent_coef = th.log(th.full((1,), init, device=self.device)).requires_grad_(True)
-            self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.lr_schedule(1))
-        else:
-            self.ent_coef_tensor = th.tensor(float(self.ent_coef), device=self.device)
-
     @property
     def global_weight(self) -> float:
         """w1 = 1 - w2 (eq. 12)."""
         return 1.0 - self.local_weight
-
-    def _alpha(self, log_prob: th.Tensor) -> tuple[th.Tensor, th.Tensor | None]:
-        """The temperature, and its loss when it is learned (SAC's automatic entropy adjustment)."""
-        if self.log_ent_coef is None:
-            return self.ent_coef_tensor, None
-        loss = -(self.log_ent_coef * (log_prob.detach() + self.target_entropy)).mean()
-        return self.log_ent_coef.detach().exp(), loss
 
     def train(self, gradient_steps: int, batch_size: int = 128) -> None:
         """``gradient_steps`` updates of eqs. 9-16 on joint batches of ``batch_size`` (time, copy) samples."""
@@ -104,11 +81,8 @@ class MAGAC(MultiAgentOffPolicyAlgorithm):
             s_pi = p.actor_features(obs, s)
             a_pi, log_pi = p.actor.action_log_prob(s_pi)  # (B, N, A), (B, N)
             alpha, ent_coef_loss = self._alpha(log_pi)
-            if ent_coef_loss is not None:
-                self.ent_coef_optimizer.zero_grad()  # type: ignore[union-attr]
-                ent_coef_loss.backward()
-                self.ent_coef_optimizer.step()  # type: ignore[union-attr]
-                logs["ent_coef_loss"].append(ent_coef_loss.item())
+            if (value := self._step_alpha(ent_coef_loss)) is not None:
+                logs["ent_coef_loss"].append(value)
 
             with th.no_grad():
                 a_next, log_next = p.actor.action_log_prob(p.actor_features(next_obs))  # a' ~ pi(.|s'_i)
@@ -154,18 +128,5 @@ class MAGAC(MultiAgentOffPolicyAlgorithm):
             logs["global_critic_loss"].append(global_loss.item())
             logs["ent_coef"].append(float(alpha))
 
-        self._n_updates += gradient_steps
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/local_weight", self.local_weight)
-        for key, values in logs.items():
-            if values:
-                self.logger.record(f"train/{key}", float(np.mean(values)))
-
-    def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "ent_coef_tensor"]
-
-    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        state_dicts = ["policy", "policy.actor_optimizer", "policy.critic_optimizer"]
-        if self.ent_coef_optimizer is not None:
-            return [*state_dicts, "ent_coef_optimizer"], ["log_ent_coef"]
-        return state_dicts, []
+        self._record_train(gradient_steps, logs)

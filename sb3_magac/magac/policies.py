@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -16,6 +16,7 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from ..common.graph import GraphLayer, StateEncoder, mlp
+from ..common.sac import AgentLayoutMixin, frozen
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
 ENCODER_MODES = ("critic", "actor", "separate")
@@ -91,7 +92,7 @@ class GlobalCritic(nn.Module):
         return th.stack([net["head"](net["graph"](net["embed"](x))).squeeze(-1) for net in self.nets])
 
 
-class GraphPolicy(BasePolicy):
+class GraphPolicy(AgentLayoutMixin, BasePolicy):
     """MAGAC's policy: state encoder (eq. 8 + Algorithm 1), actor, local and global twin critics, targets.
 
     Nothing here depends on N: the agent layout (``set_agent_layout``) is runtime state, so a model
@@ -140,17 +141,12 @@ class GraphPolicy(BasePolicy):
         self.residual, self.skip = residual, skip
         action_dim = int(np.prod(action_space.shape))
 
-        def encoder() -> StateEncoder:
-            return StateEncoder(self.class_obs_dims, hidden_dim, n_graph_layers, activation_fn, aggregation,
-                                init=encoder_init, residual=residual, skip=skip)
-
-        self.encoder = encoder()  # the critics' (and, unless "separate", the actor's) encoder
-        self.actor_encoder = encoder() if encoder_mode == "separate" else None
+        self.encoder = self.make_encoder()  # the critics' (and, unless "separate", the actor's) encoder
+        self.actor_encoder = self.make_encoder() if encoder_mode == "separate" else None
         features = self.encoder.features_dim
         self.actor = GraphActor(features, action_dim, self.net_arch, activation_fn)
         self.local_critic = LocalCritic(features, action_dim, self.net_arch, activation_fn, n_critics)
-        self.global_critic = GlobalCritic(features, action_dim, self.net_arch, activation_fn, n_critics,
-                                          critic_graph_layers, aggregation)
+        self.global_critic = self.make_global_critic(features, action_dim)
         self.encoder_target = copy.deepcopy(self.encoder).requires_grad_(False)
         self.local_critic_target = copy.deepcopy(self.local_critic).requires_grad_(False)
         self.global_critic_target = copy.deepcopy(self.global_critic).requires_grad_(False)
@@ -168,26 +164,16 @@ class GraphPolicy(BasePolicy):
         self.critic_optimizer = optimizer_class(critic_params, lr=lr_schedule(1), **self.optimizer_kwargs)
         self.set_agent_layout([0])
 
-    # ----- layout (runtime state, never a constructor argument) -----------------------------------
-    def set_agent_layout(self, agent_classes: Sequence[int]) -> None:
-        """Tell the policy the class of each of the N agents it will see (N is not a weight)."""
-        agent_classes = [int(c) for c in agent_classes]
-        if max(agent_classes) >= len(self.class_obs_dims):
-            raise ValueError(f"agent classes {agent_classes} but the policy has {len(self.class_obs_dims)} "
-                             f"class encoder(s) (class_obs_dims={self.class_obs_dims})")
-        self.agent_classes = agent_classes
-        self.n_agents = len(agent_classes)
-        self.class_index = [th.tensor([i for i, k in enumerate(agent_classes) if k == c], dtype=th.long)
-                            for c in range(len(self.class_obs_dims))]
+    # ----- the parts a subclass may swap (MASAC's "no graph" ablation does) ------------------------
+    def make_encoder(self) -> nn.Module:
+        """The state encoder, ``(B, N, D) -> (B, N, H)`` with ``features_dim``: eq. 8 + Algorithm 1."""
+        return StateEncoder(self.class_obs_dims, self.hidden_dim, self.n_graph_layers, self.activation_fn,
+                            self.aggregation, init=self.encoder_init, residual=self.residual, skip=self.skip)
 
-    def joint(self, obs: th.Tensor) -> th.Tensor:
-        """Group flat slots ``(B * N, D)`` into joint samples ``(B, N, D)``."""
-        if obs.dim() == 3:
-            return obs
-        if obs.shape[0] % self.n_agents:
-            raise ValueError(f"{obs.shape[0]} observations are not a whole number of groups of "
-                             f"{self.n_agents} agents; pass (n_envs * N, D) or (N, D)")
-        return obs.reshape(-1, self.n_agents, obs.shape[-1])
+    def make_global_critic(self, features_dim: int, action_dim: int) -> nn.Module:
+        """The twin global critics ``Q_g(s_i, a)``, ``-> (n_critics, B, N)``: an action graph here."""
+        return GlobalCritic(features_dim, action_dim, self.net_arch, self.activation_fn, self.n_critics,
+                            self.critic_graph_layers, self.aggregation)
 
     # ----- features ------------------------------------------------------------------------------
     def critic_features(self, obs: th.Tensor) -> th.Tensor:
@@ -203,17 +189,9 @@ class GraphPolicy(BasePolicy):
             critic_s = self.encoder(obs, self.class_index)
         return critic_s.detach() if self.encoder_mode == "critic" else critic_s
 
-    @contextlib.contextmanager
-    def frozen_critics(self) -> Iterator[None]:
+    def frozen_critics(self) -> contextlib.AbstractContextManager[None]:
         """No weight gradients for the critics inside (the actor loss needs only ``dQ/da``)."""
-        params = [q for q in [*self.local_critic.parameters(), *self.global_critic.parameters()] if q.requires_grad]
-        for q in params:
-            q.requires_grad_(False)
-        try:
-            yield
-        finally:
-            for q in params:
-                q.requires_grad_(True)
+        return frozen([self.local_critic, self.global_critic])
 
     def target_features(self, obs: th.Tensor) -> th.Tensor:
         return self.encoder_target(obs, self.class_index)

@@ -1,0 +1,302 @@
+"""``sb3-magac benchmark``: algorithms x env ids x seeds at one budget, then the paper's Table 2 and figures.
+
+Each run is one job in a shared queue: an optuna study on the same storage as ``tune`` (the SQLite default
+in the logs folder, or a PostgreSQL URL shared by machines). The first ``benchmark`` enqueues every run of
+the grid that is not queued yet (one WAITING trial per ``algo|env|seed``); every worker, in this process,
+in ``--workers`` subprocesses or on other machines (``--worker``), pops WAITING trials (optuna's atomic
+WAITING -> RUNNING) until none is left. Trials send heartbeats: the run of a worker that died is marked
+failed and re-queued once its heartbeat is stale, and the next worker resumes it from its last checkpoint
+(model and replay buffer) in the same run folder. A run whose ``results.json`` exists is never trained
+again, so a worker killed after finishing does not double-count it, and re-running the command skips
+finished runs. The table keeps one result per run key.
+
+Runs live in rl-zoo's layout at ``<log_folder>/<algo>/<env>_<seed + 1>/``; ``<log_folder>/benchmark.md`` /
+``.csv`` hold Table 2 (mean final score over seeds, 95% CI over seeds, each seed scored on ``--eval-episodes``
+whole episodes: the paper's 1000), and ``<log_folder>/<env>_curves.png`` the learning curves.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .experiment import TrainSpec, checkpoints, train_run
+from .hyperparams import algo_class
+from .tuning import default_storage, make_study
+
+PAPER_EPISODES = 5000  # the paper: 5000 episodes of 25 steps per scenario
+EPISODE_STEPS = 25
+
+
+@dataclass
+class BenchmarkSpec:
+    """The grid, the budget and where it all goes."""
+
+    algos: Sequence[str] = ("magac", "magac-dd", "masac", "maac", "maddpg", "sac")
+    envs: Sequence[str] = ("cover-3", "formation-3", "tag-3v1")
+    seeds: Sequence[int] = (0, 1, 2)
+    episodes: int = PAPER_EPISODES  # training budget in episodes of 25 env steps
+    log_folder: Path = Path("logs/benchmark")
+    eval_episodes: int = 1000  # the paper's final evaluation
+    curve_evals: int = 10  # periodic evaluations per run (the learning curve)
+    curve_episodes: int = 20
+    checkpoints: int = 5  # checkpoints per run (resume points)
+    storage: str | None = None
+    study_name: str = "benchmark"
+    heartbeat: int = 30  # seconds; a run is re-queued 4 heartbeats after its worker went silent
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    device: str = "auto"
+    transfer: bool = False  # fixed-size observations per family (FIXED_OBS), for the transfer table
+
+
+# --transfer: observations of one size for every N, so one model runs at any N (formation's already are)
+FIXED_OBS: dict[str, dict[str, Any]] = {"cover": {"num_agent_neighbors": 2, "num_landmark_neighbors": 3},
+                                        "formation": {}}
+TRANSFER = {"cover-3": ("cover-3", "cover-5", "cover-10"), "formation-3": ("formation-3", "formation-5",
+                                                                           "formation-10")}
+
+
+def env_kwargs_for(spec: BenchmarkSpec, env_id: str) -> dict[str, Any]:
+    """The env kwargs of ``env_id`` in this benchmark (``--env-kwargs``, plus FIXED_OBS with ``--transfer``)."""
+    fixed = FIXED_OBS.get(env_id.split("-")[0], {}) if spec.transfer else {}
+    return {**fixed, **spec.env_kwargs}
+
+
+def transfer_spec(spec: BenchmarkSpec) -> BenchmarkSpec:
+    """The transfer grid: MAGAC on the sources and on every target N, in ``<log_folder>/transfer``."""
+    envs = [e for targets in TRANSFER.values() for e in targets]
+    return BenchmarkSpec(**{**vars(spec), "algos": ["magac"], "envs": envs, "transfer": True,
+                            "log_folder": Path(spec.log_folder) / "transfer",
+                            "study_name": f"{spec.study_name}-transfer"})
+
+
+def run_key(algo: str, env_id: str, seed: int) -> str:
+    return f"{algo}|{env_id}|{seed}"
+
+
+def parse_key(key: str) -> tuple[str, str, int]:
+    algo, env_id, seed = key.split("|")
+    return algo, env_id, int(seed)
+
+
+def run_dir(spec: BenchmarkSpec, algo: str, env_id: str, seed: int) -> Path:
+    """The run folder of one grid point: ``<log_folder>/<algo>/<env>_<seed + 1>`` (a fixed place to resume)."""
+    return Path(spec.log_folder) / algo / f"{env_id}_{seed + 1}"
+
+
+def learners(env_id: str, env_kwargs: dict[str, Any]) -> int:
+    from .wrappers import make_vec_env
+
+    env = make_vec_env(env_id, **env_kwargs)
+    n = int(env.num_agents)
+    env.close()
+    return n
+
+
+def finished(path: Path) -> dict[str, Any] | None:
+    """The results of a finished run (``results.json`` with a score, not interrupted), else None."""
+    res = path / "results.json"
+    if not res.is_file():
+        return None
+    info = json.loads(res.read_text())
+    return info if "score" in info and not info.get("interrupted") else None
+
+
+def train_one(spec: BenchmarkSpec, algo: str, env_id: str, seed: int) -> dict[str, Any]:
+    """Train (or resume, or skip) one grid point; its results."""
+    path = run_dir(spec, algo, env_id, seed)
+    done = finished(path)
+    if done is not None:
+        return done
+    env_kwargs = env_kwargs_for(spec, env_id)
+    total = spec.episodes * EPISODE_STEPS * learners(env_id, env_kwargs)
+    params: dict[str, Any] = {"n_timesteps": total}
+    resume = checkpoints(path)
+    if resume:
+        steps, zip_path = resume[-1]
+        params["n_timesteps"] = total - steps
+    from .hyperparams import hyperparams_for
+
+    entry, _ = hyperparams_for(algo, env_id)
+    params["buffer_size"] = min(int(entry.get("buffer_size", 1_000_000)), total)  # never fills past the budget
+    path.mkdir(parents=True, exist_ok=True)
+    train = TrainSpec(algo=algo, env_id=env_id, log_folder=Path(spec.log_folder), seed=seed, params=params,
+                      env_kwargs=env_kwargs, eval_freq=max(1, total // spec.curve_evals),
+                      eval_episodes=spec.curve_episodes, final_episodes=spec.eval_episodes,
+                      save_freq=max(1, total // spec.checkpoints), save_replay_buffer=True, keep_checkpoints=1,
+                      tensorboard_log=None, device=spec.device, trained_agent=resume[-1][1] if resume else None,
+                      argv=["sb3-magac", "benchmark", f"run {run_key(algo, env_id, seed)}"], verbose=1)
+    if params["n_timesteps"] <= 0:  # the last checkpoint is the end: score it
+        train.params["n_timesteps"] = 1
+    return train_run(train, run_dir=path)
+
+
+def enqueue(study: Any, spec: BenchmarkSpec) -> int:
+    """Queue every grid point not queued yet; how many were added."""
+    queued = {t.user_attrs.get("run") for t in study.get_trials(deepcopy=False)}
+    added = 0
+    for algo in spec.algos:
+        for env_id in spec.envs:
+            for seed in spec.seeds:
+                key = run_key(algo, env_id, seed)
+                if key not in queued:
+                    study.enqueue_trial({"run": key}, user_attrs={"run": key})
+                    added += 1
+    return added
+
+
+def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> int:
+    """Pop and run queued grid points until none is waiting or running; how many this worker ran."""
+    optuna = sys.modules.get("optuna") or __import__("optuna")
+    keys = [run_key(a, e, s) for a in spec.algos for e in spec.envs for s in spec.seeds]
+    ran = 0
+
+    def objective(trial: Any) -> float:
+        if "run" not in trial.user_attrs:  # not a queued run: another worker took the last one first
+            trial.set_user_attr("empty", True)
+            raise optuna.TrialPruned("no queued run left")
+        key = trial.suggest_categorical("run", keys)
+        trial.set_user_attr("worker", f"{os.uname().nodename}:{os.getpid()}")
+        algo, env_id, seed = parse_key(key)
+        return float(train_one(spec, algo, env_id, seed)["score"])
+
+    import warnings
+
+    states = optuna.trial.TrialState
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    while True:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            optuna.storages.fail_stale_trials(study)  # re-queues the runs of dead workers (heartbeat)
+        waiting = study.get_trials(deepcopy=False, states=(states.WAITING,))
+        if waiting:
+            study.optimize(objective, n_trials=1, catch=(ValueError, RuntimeError))
+            ran += 1
+            continue
+        if not study.get_trials(deepcopy=False, states=(states.RUNNING,)):
+            return ran
+        time.sleep(poll)  # others are running: wait, in case one dies and its run comes back
+
+
+def results(spec: BenchmarkSpec) -> dict[str, dict[str, list[dict[str, Any]]]]:
+    """Finished runs of the grid, per env and algorithm (one per run key, read from the run folders)."""
+    out: dict[str, dict[str, list[dict[str, Any]]]] = {}
+    for env_id in spec.envs:
+        for algo in spec.algos:
+            for seed in spec.seeds:
+                info = finished(run_dir(spec, algo, env_id, seed))
+                if info is not None:
+                    out.setdefault(env_id, {}).setdefault(algo, []).append(info)
+    return out
+
+
+def write_tables(spec: BenchmarkSpec) -> tuple[Path, Path, list[Path]]:
+    """Table 2 (markdown and CSV) and one learning-curve figure per env id."""
+    import csv
+
+    from .common.evaluation import confidence_interval
+    from .plotting import collect, plot_curves
+
+    found = results(spec)
+    rows = []
+    for env_id, per_algo in found.items():
+        for algo, infos in per_algo.items():
+            scores = np.asarray([i["score"] for i in infos])
+            ci = confidence_interval(scores) if len(scores) > 1 else float(infos[0].get("score_ci", float("nan")))
+            rows.append({"env_id": env_id, "algo": algo, "score": round(float(scores.mean()), 2),
+                         "ci95": round(float(ci), 2), "seeds": len(scores),
+                         "episodes_per_seed": min(int(i["n_episodes"]) for i in infos),
+                         "env_steps": int(infos[0]["env_steps"]),
+                         "wall_time_s": round(float(np.mean([i["wall_time_s"] for i in infos])), 1)})
+    folder = Path(spec.log_folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    md, csv_path = folder / "benchmark.md", folder / "benchmark.csv"
+    fields = ["env_id", "algo", "score", "ci95", "seeds", "episodes_per_seed", "env_steps", "wall_time_s"]
+    with csv_path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)
+    lines = ["| env | algo | score | 95% CI (seeds) | seeds | episodes/seed | env steps | s/run |",
+             "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for env_id in spec.envs:
+        for r in sorted((r for r in rows if r["env_id"] == env_id), key=lambda r: -r["score"]):
+            lines.append(f"| {env_id} | {r['algo']} | {r['score']:.2f} | ± {r['ci95']:.2f} | {r['seeds']} | "
+                         f"{r['episodes_per_seed']} | {r['env_steps']} | {r['wall_time_s']:.0f} |")
+    md.write_text("\n".join(lines) + "\n")
+    pngs = []
+    for env_id in found:
+        per_algo = collect(folder, env_id, [a for a in spec.algos if a in found[env_id]])
+        pngs.append(plot_curves(per_algo, env_id, folder / f"{env_id}_curves.png"))
+    return md, csv_path, pngs
+
+
+def write_transfer(spec: BenchmarkSpec) -> tuple[Path, Path]:
+    """The transfer table: each source model (trained at N=3), untouched, on every target N, beside MAGAC
+    trained at that N; mean over seeds, 95% CI over seeds (over episodes for one seed)."""
+    import csv
+
+    from .common.evaluation import confidence_interval
+    from .experiment import load_model, score
+
+    rows = []
+    for source, targets in TRANSFER.items():
+        models = [Path(i["model"]) for s in spec.seeds if (i := finished(run_dir(spec, "magac", source, s)))]
+        for target in targets:
+            kwargs = env_kwargs_for(spec, target)
+            moved = [score(load_model("magac", m), target, spec.eval_episodes, **kwargs) for m in models]
+            trained = [i["score"] for s in spec.seeds if (i := finished(run_dir(spec, "magac", target, s)))]
+
+            def stats(values: list[Any]) -> tuple[float, float]:
+                if not values:
+                    return float("nan"), float("nan")
+                means = np.asarray([float(np.mean(v)) for v in values])
+                ci = confidence_interval(means) if len(means) > 1 else confidence_interval(np.asarray(values[0]))
+                return round(float(means.mean()), 2), round(ci, 2)
+
+            (m_mean, m_ci), (t_mean, t_ci) = stats(moved), stats(trained)
+            rows.append({"source": source, "target": target, "transferred": m_mean, "transferred_ci95": m_ci,
+                         "trained_at_target": t_mean, "trained_ci95": t_ci, "seeds": len(models)})
+    folder = Path(spec.log_folder)
+    md, csv_path = folder / "transfer.md", folder / "transfer.csv"
+    with csv_path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["source"])
+        writer.writeheader()
+        writer.writerows(rows)
+    lines = ["| trained on | run on | transferred (no training at N) | MAGAC trained at N | seeds |",
+             "|---|---|---:|---:|---:|"]
+    lines += [f"| {r['source']} | {r['target']} | {r['transferred']:.2f} ± {r['transferred_ci95']:.2f} | "
+              f"{r['trained_at_target']:.2f} ± {r['trained_ci95']:.2f} | {r['seeds']} |" for r in rows]
+    md.write_text("\n".join(lines) + "\n")
+    return md, csv_path
+
+
+def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
+              worker_argv: list[str] | None = None) -> dict[str, Any]:
+    """Queue the grid (unless ``worker_only``), work on it with ``workers`` processes, write the tables."""
+    for algo in spec.algos:
+        algo_class(algo)
+    storage = spec.storage or default_storage(spec.log_folder)
+    study = make_study(storage, spec.study_name, sampler="random", pruner="none", heartbeat=spec.heartbeat)
+    added = 0 if worker_only else enqueue(study, spec)
+    children = [subprocess.Popen(worker_argv) for _ in range(workers - 1)] if worker_argv else []
+    try:
+        ran = work(spec, study)
+    finally:
+        for child in children:
+            child.wait()
+    out: dict[str, Any] = {"storage": storage, "added": added, "ran": ran,
+                           "failed_workers": sum(c.returncode != 0 for c in children)}
+    if not worker_only:
+        out["table"], out["csv"], out["figures"] = write_tables(spec)
+        if spec.transfer:
+            out["transfer"], out["transfer_csv"] = write_transfer(spec)
+    return out

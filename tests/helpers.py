@@ -1,0 +1,32 @@
+"""Shared by the test files (importable because pytest puts this folder on sys.path)."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch as th
+
+from sb3_magac.common.buffers import MultiAgentReplayBufferSamples
+from sb3_magac.experiment import RandomAgent, score
+
+
+def fixed_batch(model, batch: int = 8) -> MultiAgentReplayBufferSamples:
+    """A seeded joint batch of the model's shapes, for updates compared against a reference."""
+    g = th.Generator().manual_seed(1)
+    n, d = model.num_agents, model.observation_space.shape[0]
+    return MultiAgentReplayBufferSamples(
+        observations=th.randn(batch, n, d, generator=g), actions=th.rand(batch, n, 5, generator=g) * 2 - 1,
+        next_observations=th.randn(batch, n, d, generator=g),
+        dones=(th.rand(batch, 1, generator=g) < 0.3).float(), rewards=th.randn(batch, n, generator=g),
+        team_rewards=th.randn(batch, n, generator=g), individual_rewards=th.randn(batch, n, generator=g))
+
+
+def assert_learns(model, env_steps: int, margin: float, episodes: int = 100, env_id: str = "cover-3") -> None:
+    """Train ``env_steps`` env steps, then the deterministic score must beat a seeded random policy by
+    ``margin`` on the same evaluation episodes."""
+    th.set_num_threads(1)
+    model.learn(env_steps * model.num_agents)
+    learned = score(model, env_id, episodes)
+    random = score(RandomAgent(model.action_space, seed=0), env_id, episodes, deterministic=False)
+    print(f"{type(model).__name__} on {env_id} after {env_steps} env steps: {learned.mean():.1f} "
+          f"(random {random.mean():.1f})")
+    assert np.mean(learned) >= np.mean(random) + margin, (learned.mean(), random.mean())

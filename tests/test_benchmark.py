@@ -1,0 +1,86 @@
+"""``sb3-magac benchmark``: a shared queue of runs, each done exactly once, resumable; Table 2 and figures."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+SCRIPT = Path(sys.executable).with_name("sb3-magac")
+ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONUNBUFFERED": "1"}
+
+ALGOS = ["magac", "masac"]
+
+
+def bench(cwd: Path, *extra: str, timeout: float = 600) -> subprocess.CompletedProcess:
+    return subprocess.run([str(SCRIPT), "benchmark", "--envs", "cover-3", "--seeds", "0", "1", "--eval-episodes", "10",
+                           "--curve-evals", "2", "--curve-episodes", "5", "--checkpoints", "2", "-f", "bm", *extra],
+                          cwd=cwd, env=ENV, capture_output=True, text=True, timeout=timeout)
+
+
+def _trials(cwd: Path) -> list:
+    import optuna
+
+    return optuna.load_study(study_name="benchmark", storage=f"sqlite:///{cwd / 'bm' / 'tune.db'}").get_trials()
+
+
+def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
+    res = bench(tmp_path, "--algos", *ALGOS, "--budget", "12", "--workers", "2")
+    assert res.returncode == 0, res.stderr
+    trials = _trials(tmp_path)
+    runs = [t.user_attrs["run"] for t in trials if t.state.name == "COMPLETE"]
+    assert sorted(runs) == sorted(f"{a}|cover-3|{s}" for a in ALGOS for s in (0, 1))  # each exactly once
+    assert all(t.state.name == "COMPLETE" or t.user_attrs.get("empty") for t in trials)
+    for algo in ALGOS:
+        for seed in (0, 1):
+            info = json.loads((tmp_path / "bm" / algo / f"cover-3_{seed + 1}" / "results.json").read_text())
+            assert info["env_steps"] == 12 * 25 and info["n_episodes"] == 10 and info["seed"] == seed
+    table = (tmp_path / "bm" / "benchmark.md").read_text()
+    assert all(f"| cover-3 | {a} |" in table for a in ALGOS)
+    csv_rows = (tmp_path / "bm" / "benchmark.csv").read_text().splitlines()
+    assert csv_rows[0].startswith("env_id,algo,score,ci95,seeds") and len(csv_rows) == 1 + len(ALGOS)
+    assert (tmp_path / "bm" / "cover-3_curves.png").read_bytes()[:4] == b"\x89PNG"
+
+    before = {p: p.stat().st_mtime for p in (tmp_path / "bm").glob("*/cover-3_*/results.json")}
+    again = bench(tmp_path, "--algos", *ALGOS, "--budget", "12")
+    assert again.returncode == 0, again.stderr
+    assert "0 runs queued now, 0 run by this worker" in again.stdout
+    assert len(_trials(tmp_path)) == len(trials)
+    assert {p: p.stat().st_mtime for p in before} == before  # nothing trained again
+
+
+def test_a_killed_worker_is_resumed_from_its_checkpoint(tmp_path: Path) -> None:
+    args = ["benchmark", "--algos", "magac", "--envs", "cover-3", "--seeds", "0", "--budget", "40",
+            "--eval-episodes", "10", "--curve-evals", "4", "--curve-episodes", "5", "--checkpoints", "4", "-f", "bm",
+            "--heartbeat", "1"]
+    proc = subprocess.Popen([str(SCRIPT), *args], cwd=tmp_path, env=ENV, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    run = tmp_path / "bm" / "magac" / "cover-3_1"
+    deadline = time.time() + 300
+    while time.time() < deadline and not list(run.glob("rl_model_*_steps.zip")):
+        time.sleep(0.2)
+    time.sleep(0.5)
+    os.killpg(proc.pid, signal.SIGKILL)  # no clean-up at all: the trial stays RUNNING
+    proc.wait()
+    ckpt = sorted(run.glob("rl_model_*_steps.zip"))
+    assert ckpt and not (run / "results.json").exists()
+    killed_at = int(ckpt[-1].name.split("_")[2])
+    evals_before = np.load(run / "evaluations.npz")["timesteps"].tolist()
+
+    res = subprocess.run([str(SCRIPT), *args], cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    info = json.loads((run / "results.json").read_text())
+    assert info["timesteps"] == 40 * 25 * 3  # the whole budget, not the budget again after the checkpoint
+    timesteps = np.load(run / "evaluations.npz")["timesteps"].tolist()
+    assert timesteps[:len(evals_before)] == evals_before and timesteps[-1] == 40 * 25 * 3
+    assert killed_at < 40 * 25 * 3
+    trials = _trials(tmp_path)
+    states = sorted(t.state.name for t in trials if "run" in t.user_attrs)
+    assert states == ["COMPLETE", "FAIL"]  # the dead worker's trial failed, its retry completed: one result
+    assert "| cover-3 | magac |" in (tmp_path / "bm" / "benchmark.md").read_text()

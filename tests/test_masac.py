@@ -1,0 +1,56 @@
+"""MASAC, the "no graph" ablation: MAGAC's update on MLPs over concatenations (issue 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch as th
+from helpers import assert_learns
+
+from sb3_magac import MAGAC
+from sb3_magac.masac import MASAC
+from sb3_magac.masac.policies import own_first
+from sb3_magac.wrappers import make_vec_env
+
+SMALL = {"hidden_dim": 32, "net_arch": [32, 32]}
+
+
+def test_own_first_rotates_the_agents() -> None:
+    x = th.arange(3).reshape(1, 3, 1).float()
+    assert own_first(x)[0].tolist() == [[0, 1, 2], [1, 2, 0], [2, 0, 1]]
+
+
+@pytest.mark.parametrize("n", [3, 5])
+def test_inputs_grow_with_n(n: int) -> None:
+    env = make_vec_env(f"cover-{n}")
+    model = MASAC("MlpPolicy", env, policy_kwargs=SMALL, seed=0)
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    first = next(m for m in model.policy.encoder.modules() if isinstance(m, th.nn.Linear))
+    assert first.in_features == n * obs_dim
+    critic_first = next(m for m in model.policy.global_critic.modules() if isinstance(m, th.nn.Linear))
+    assert critic_first.in_features == 32 + n * act_dim
+    graph = MAGAC("GraphPolicy", env, policy_kwargs=SMALL, seed=0)
+    assert sum(p.numel() for p in model.policy.parameters()) != sum(p.numel() for p in graph.policy.parameters())
+
+
+def test_save_load_round_trip_and_fixed_n(tmp_path) -> None:
+    env = make_vec_env("cover-3", n_envs=2, seed=0)
+    model = MASAC("MlpPolicy", env, policy_kwargs=SMALL, learning_starts=100, seed=0)
+    model.learn(600)
+    model.save(tmp_path / "m.zip")
+    loaded = MASAC.load(tmp_path / "m.zip", env=env)
+    obs = env.reset()
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
+    assert loaded.num_timesteps == model.num_timesteps == 600
+    po = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}
+    fixed = MASAC("MlpPolicy", make_vec_env("cover-3", **po), policy_kwargs=SMALL)
+    with pytest.raises(ValueError, match="sized for 3 agents"):
+        fixed.set_env(make_vec_env("cover-5", **po))
+
+
+def test_masac_learns_cover3() -> None:
+    """A short run beats random by a margin a broken update cannot reach (lr 0: measured in the note)."""
+    env = make_vec_env("cover-3", n_envs=2, seed=0)
+    model = MASAC("MlpPolicy", env, seed=0, gamma=0.95, global_reward="reward", learning_starts=500,
+                  policy_kwargs={"hidden_dim": 64, "net_arch": [64, 64]})
+    assert_learns(model, 10_000, margin=20)

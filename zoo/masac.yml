@@ -1,0 +1,47 @@
+# MASAC (MAGAC's update, no graph: MLPs on concatenated observations and actions) hyperparameters,
+# keyed by env id (sb3-magac train --algo masac --env <id>).
+#
+# n_timesteps counts SB3 timesteps = agent-steps: env steps x learning agents. The paper's budget,
+# 5000 episodes of 25 steps, is 125k env steps: 375k agent-steps on cover-3, 1.25M on cover-10.
+# Keys are MASAC's (= MAGAC's) constructor arguments plus n_timesteps, n_envs, policy, env_kwargs.
+# Read with yaml.safe_load; an unknown key is an error. Each entry says how it was obtained.
+
+# the paper's Table 1 (lr 1e-3, batch 128, buffer 1e6, gamma 0.99, alpha 0.02, 128 units, decay 0.999)
+default: &table1
+  n_timesteps: 375000
+  n_envs: 2
+  learning_rate: 0.001
+  buffer_size: 1000000
+  batch_size: 128
+  gamma: 0.99
+  tau: 0.005
+  ent_coef: 0.02
+  learning_starts: 1000
+  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128]}
+
+# the paper's Table 1 at the paper's budget (not tuned here)
+cover-3:
+  <<: *table1
+
+# the paper's Table 1 at the paper's budget (not tuned here)
+cover-10:
+  <<: *table1
+  n_timesteps: 1250000
+
+# the paper's Table 1 at the paper's budget (not tuned here)
+formation-3:
+  <<: *table1
+
+# the paper's Table 1 at the paper's budget (not tuned here)
+formation-10:
+  <<: *table1
+  n_timesteps: 1250000
+
+# the paper's Table 1 at the paper's budget (not tuned here)
+tag-3v1:
+  <<: *table1
+
+# the paper's Table 1 at the paper's budget (not tuned here); 6 learning predators
+tag-6v2:
+  <<: *table1
+  n_timesteps: 750000
