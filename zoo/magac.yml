@@ -19,9 +19,19 @@ default: &table1
   learning_starts: 1000
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 3}
 
-# the paper's Table 1 at the paper's budget (not tuned here)
+# tuned: sb3-magac tune --algo magac --env cover-3 --n-trials 12 -n 45000 --n-evaluations 4
+#   --eval-episodes 50 --sampler tpe --pruner median --seed 0 (12 trials: 5 complete, 7 pruned; best
+#   trial 3: -109.83 on its last 50-episode evaluation), i.e. tuned at 15k env steps (600 episodes).
+# VERIFY_COVER3
 cover-3:
   <<: *table1
+  learning_rate: 0.00097
+  batch_size: 256
+  gamma: 0.9
+  tau: 0.01
+  ent_coef: 0.01
+  global_reward: team
+  policy_kwargs: {hidden_dim: 64, net_arch: [64, 64], n_graph_layers: 0}
 
 # the paper's Table 1 at the paper's budget (not tuned here)
 cover-10:
@@ -38,9 +48,19 @@ formation-10:
   <<: *table1
   n_timesteps: 1250000
 
-# the paper's Table 1 at the paper's budget (not tuned here)
+# tuned: sb3-magac tune --algo magac --env tag-3v1 --n-trials 12 -n 45000 --n-evaluations 4
+#   --eval-episodes 50 --sampler tpe --pruner median --seed 0 (12 trials: 9 complete, 3 pruned; best
+#   trial 8: 34.80 on its last 50-episode evaluation), i.e. tuned at 15k env steps (600 episodes).
+# VERIFY_TAG3V1
 tag-3v1:
   <<: *table1
+  learning_rate: 0.00061
+  batch_size: 128
+  gamma: 0.95
+  tau: 0.02
+  ent_coef: 0.02
+  global_reward: team
+  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0}
 
 # the paper's Table 1 at the paper's budget (not tuned here); 6 learning predators
 tag-6v2:
