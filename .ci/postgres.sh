@@ -8,8 +8,8 @@ if ! ls /usr/lib/postgresql/*/bin/postgres >/dev/null 2>&1; then
 fi
 version=$(ls /usr/lib/postgresql | sort -V | tail -1)
 pg_lsclusters -h | awk '{print $1, $2}' | grep -q "^$version main$" || pg_createcluster "$version" main >&2
-pg_ctlcluster "$version" main start 2>/dev/null || pg_ctlcluster "$version" main status >/dev/null
-for _ in $(seq 30); do pg_isready -q -h 127.0.0.1 && break; sleep 1; done
+pg_ctlcluster "$version" main start >&2 2>/dev/null || pg_ctlcluster "$version" main status >/dev/null 2>&1
+for _ in $(seq 30); do pg_isready -q -h 127.0.0.1 >&2 && break; sleep 1; done
 su postgres -c "psql -q -v ON_ERROR_STOP=1" >&2 <<'SQL'
 DO $$ BEGIN
   IF NOT EXISTS (SELECT FROM pg_roles WHERE rolname = 'sb3magac') THEN

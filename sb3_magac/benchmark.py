@@ -71,9 +71,14 @@ def env_kwargs_for(spec: BenchmarkSpec, env_id: str) -> dict[str, Any]:
     return {**fixed, **spec.env_kwargs}
 
 
-def transfer_spec(spec: BenchmarkSpec) -> BenchmarkSpec:
-    """The transfer grid: MAGAC on the sources and on every target N, in ``<log_folder>/transfer``."""
-    envs = [e for targets in TRANSFER.values() for e in targets]
+def transfer_spec(spec: BenchmarkSpec, envs: Sequence[str] | None = None) -> BenchmarkSpec:
+    """The transfer grid: MAGAC on the sources and on every target N (or on ``envs`` of them), in
+    ``<log_folder>/transfer``."""
+    every = [e for targets in TRANSFER.values() for e in targets]
+    unknown = sorted(set(envs or []) - set(every))
+    if unknown:
+        raise ValueError(f"--transfer runs on {', '.join(every)}; not on {', '.join(unknown)}")
+    envs = list(envs) if envs else every
     return BenchmarkSpec(**{**vars(spec), "algos": ["magac"], "envs": envs, "transfer": True,
                             "log_folder": Path(spec.log_folder) / "transfer",
                             "study_name": f"{spec.study_name}-transfer"})
@@ -144,9 +149,9 @@ def enqueue(study: Any, spec: BenchmarkSpec) -> int:
     """Queue every grid point not queued yet; how many were added."""
     queued = {t.user_attrs.get("run") for t in study.get_trials(deepcopy=False)}
     added = 0
-    for algo in spec.algos:
+    for seed in spec.seeds:  # seed-major: a partial benchmark has every cell of the first seeds
         for env_id in spec.envs:
-            for seed in spec.seeds:
+            for algo in spec.algos:
                 key = run_key(algo, env_id, seed)
                 if key not in queued:
                     study.enqueue_trial({"run": key}, user_attrs={"run": key})
@@ -280,11 +285,18 @@ def write_transfer(spec: BenchmarkSpec) -> tuple[Path, Path]:
 
 
 def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
-              worker_argv: list[str] | None = None) -> dict[str, Any]:
-    """Queue the grid (unless ``worker_only``), work on it with ``workers`` processes, write the tables."""
+              worker_argv: list[str] | None = None, report_only: bool = False) -> dict[str, Any]:
+    """Queue the grid (unless ``worker_only``), work on it with ``workers`` processes, write the tables
+    (``report_only``: just the tables, from the runs finished so far)."""
     for algo in spec.algos:
         algo_class(algo)
     storage = spec.storage or default_storage(spec.log_folder)
+    if report_only:
+        out: dict[str, Any] = {"storage": storage, "added": 0, "ran": 0, "failed_workers": 0}
+        out["table"], out["csv"], out["figures"] = write_tables(spec)
+        if spec.transfer:
+            out["transfer"], out["transfer_csv"] = write_transfer(spec)
+        return out
     study = make_study(storage, spec.study_name, sampler="random", pruner="none", heartbeat=spec.heartbeat)
     added = 0 if worker_only else enqueue(study, spec)
     children = [subprocess.Popen(worker_argv) for _ in range(workers - 1)] if worker_argv else []
@@ -293,7 +305,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     finally:
         for child in children:
             child.wait()
-    out: dict[str, Any] = {"storage": storage, "added": added, "ran": ran,
+    out = {"storage": storage, "added": added, "ran": ran,
                            "failed_workers": sum(c.returncode != 0 for c in children)}
     if not worker_only:
         out["table"], out["csv"], out["figures"] = write_tables(spec)

@@ -228,14 +228,15 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     from .benchmark import BenchmarkSpec, benchmark, transfer_spec
 
     _threads(args.threads)
-    spec = BenchmarkSpec(algos=[a.lower() for a in args.algos], envs=args.envs, seeds=args.seeds,
+    envs = args.envs or ["cover-3", "formation-3", "tag-3v1"]
+    spec = BenchmarkSpec(algos=[a.lower() for a in args.algos], envs=envs, seeds=args.seeds,
                          episodes=args.budget, log_folder=Path(args.log_folder), eval_episodes=args.eval_episodes,
                          curve_evals=args.curve_evals, curve_episodes=args.curve_episodes,
                          checkpoints=args.checkpoints, storage=args.storage, study_name=args.study_name,
                          heartbeat=args.heartbeat,
                          env_kwargs=parse_overrides(args.env_kwargs, "--env-kwargs"), device=args.device)
     if args.transfer:
-        spec = transfer_spec(spec)
+        spec = transfer_spec(spec, args.envs)
     worker_argv = None
     if args.workers > 1:
         argv = [a for a in sys.argv[1:]]
@@ -243,7 +244,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         if i >= 0:
             del argv[i:i + 2]
         worker_argv = [sys.executable, "-m", "sb3_magac", *argv, "--worker"]
-    res = benchmark(spec, args.workers, args.worker, worker_argv)
+    res = benchmark(spec, args.workers, args.worker, worker_argv, args.report)
     print(f"benchmark on {res['storage']}: {res['added']} runs queued now, {res['ran']} run by this worker")
     if "table" in res:
         print(Path(res["table"]).read_text(), end="")
@@ -369,7 +370,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("benchmark", help="algorithms x envs x seeds from a shared queue; Table 2 and figures")
     bench.add_argument("--algos", nargs="+", default=["magac", "magac-dd", "masac", "maac", "maddpg", "sac"])
-    bench.add_argument("--envs", nargs="+", default=["cover-3", "formation-3", "tag-3v1"])
+    bench.add_argument("--envs", nargs="+", help="env ids (default: cover-3 formation-3 tag-3v1)")
     bench.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     bench.add_argument("--budget", type=_budget, default="paper", help="'paper' (5000 episodes) or episodes")
     bench.add_argument("-f", "--log-folder", default="logs/benchmark")
@@ -382,6 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--heartbeat", type=int, default=30, help="seconds; dead workers' runs return after 4")
     bench.add_argument("--workers", type=int, default=1, help="worker processes on this machine")
     bench.add_argument("--worker", action="store_true", help="only work on the queue (another machine)")
+    bench.add_argument("--report", action="store_true", help="only write the tables from the finished runs")
     bench.add_argument("--transfer", action="store_true",
                        help="MAGAC on cover/formation-{3,5,10} with fixed-size observations; the N=3 models "
                             "run untouched at every N (logs in <log_folder>/transfer)")

@@ -396,6 +396,18 @@ def build(spec: TrainSpec, config: dict[str, Any]) -> tuple[BaseAlgorithm, Any]:
     return model, env
 
 
+def source_commit() -> str | None:
+    """The git commit of this package's source tree, when it is a checkout (recorded in results.json)."""
+    import subprocess
+
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).parent, text=True,
+                             capture_output=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
 def _write_yaml(path: Path, data: Any) -> None:
     atomic_write(path, lambda p: p.write_text(yaml.safe_dump(data, sort_keys=False, default_flow_style=None)))
 
@@ -451,7 +463,8 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
     result: dict[str, Any] = {"algo": spec.algo, "env_id": spec.env_id, "seed": spec.seed, "model": str(final),
                               "timesteps": int(model.num_timesteps),
                               "env_steps": int(env_steps_of(model.num_timesteps, n_agents)),
-                              "n_agents": n_agents, "wall_time_s": round(wall, 1), "interrupted": interrupted}
+                              "n_agents": n_agents, "wall_time_s": round(wall, 1), "interrupted": interrupted,
+                              "commit": source_commit()}
     if not interrupted and spec.final_episodes > 0:
         scores = score(model, spec.env_id, spec.final_episodes, **config.get("env_kwargs", {}))
         result.update(score=float(scores.mean()), score_ci=confidence_interval(scores), score_std=float(scores.std()),

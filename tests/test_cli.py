@@ -156,9 +156,11 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path: Path, args: list[str], messa
 
 
 def test_ctrl_c_saves_the_model(tmp_path: Path) -> None:
+    # a shell without job control starts background jobs with SIGINT ignored; give the child the default
     proc = subprocess.Popen([str(SCRIPT), "train", "--env", "cover-3", "-n", "1000000", "--eval-freq", "-1",
                              "--no-progress", *FAST], cwd=tmp_path, env=ENV, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     monitor = tmp_path / "logs" / "magac" / "cover-3_1" / "monitor.csv"
     deadline = time.time() + 120
     while time.time() < deadline and (not monitor.is_file() or len(monitor.read_text().splitlines()) < 30):

@@ -22,7 +22,9 @@ default: &table1
 # tuned: sb3-magac tune --algo magac --env cover-3 --n-trials 12 -n 45000 --n-evaluations 4
 #   --eval-episodes 50 --sampler tpe --pruner median --seed 0 (12 trials: 5 complete, 7 pruned; best
 #   trial 3: -109.83 on its last 50-episode evaluation), i.e. tuned at 15k env steps (600 episodes).
-# VERIFY_COVER3
+# Checked at that budget (sb3-magac train -n 45000, seeds 0 and 1, 200 evaluation episodes each;
+#   docs/results.md): this entry -119.94 / -113.64 (mean -116.79), the paper's Table 1 settings
+#   (the default entry) -123.55 / -143.79 (mean -133.67). n_timesteps stays the paper's budget.
 cover-3:
   <<: *table1
   learning_rate: 0.00097
@@ -51,7 +53,9 @@ formation-10:
 # tuned: sb3-magac tune --algo magac --env tag-3v1 --n-trials 12 -n 45000 --n-evaluations 4
 #   --eval-episodes 50 --sampler tpe --pruner median --seed 0 (12 trials: 9 complete, 3 pruned; best
 #   trial 8: 34.80 on its last 50-episode evaluation), i.e. tuned at 15k env steps (600 episodes).
-# VERIFY_TAG3V1
+# Checked at that budget (sb3-magac train -n 45000, seeds 0 and 1, 200 evaluation episodes each;
+#   docs/results.md): this entry 31.35 / 27.15 (mean 29.25), the paper's Table 1 settings (the
+#   default entry) 8.40 / 5.85 (mean 7.12). n_timesteps stays the paper's budget.
 tag-3v1:
   <<: *table1
   learning_rate: 0.00061
