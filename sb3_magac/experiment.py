@@ -443,10 +443,11 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
         callbacks.append(CheckpointCallback(spec.save_freq, run_dir, spec.save_replay_buffer, spec.keep_checkpoints))
     final = run_dir / f"{spec.env_id}.zip"
     n_timesteps = int(config.get("n_timesteps", 100_000))
+    copies = int(config.get("n_envs", 1))
     if spec.verbose:
         print(f"training {spec.algo} on {spec.env_id}: {n_timesteps} agent-steps = "
               f"{env_steps_of(n_timesteps, n_agents)} env steps ({n_agents} learning agents, "
-              f"{config.get('n_envs', 1)} env copies), seed {spec.seed} -> {run_dir}", flush=True)
+              f"{copies} env cop{'y' if copies == 1 else 'ies'}), seed {spec.seed} -> {run_dir}", flush=True)
     t0, interrupted = time.time(), False
     try:
         model.learn(n_timesteps, callback=CallbackList(callbacks), progress_bar=spec.progress_bar,

@@ -108,6 +108,19 @@ def test_train_continues_from_a_zip(trained: Path) -> None:
         assert ev["timesteps"].tolist() == [4500]
 
 
+def test_evaluate_on_another_n(trained: Path) -> None:
+    """Transfer through the CLI: fixed-size observations run at another N; other sizes fail clearly."""
+    po = ["--env-kwargs", "num_agent_neighbors:2", "num_landmark_neighbors:3"]
+    res = cli("train", "--env", "cover-3", "-n", "600", "--eval-freq", "-1", "--final-episodes", "0", *FAST, *po,
+              "--no-progress", "-f", "po", cwd=trained)
+    assert res.returncode == 0, res.stderr
+    moved = cli("evaluate", "--env", "cover-5", "--train-env", "cover-3", "-f", "po", "--n-episodes", "5", *po,
+                cwd=trained)
+    assert moved.returncode == 0 and "on cover-5: score" in moved.stdout, moved.stderr
+    bad = cli("evaluate", "--env", "cover-5", "--train-env", "cover-3", "--n-episodes", "5", cwd=trained)
+    assert bad.returncode == 2 and "num_agent_neighbors" in bad.stderr and len(bad.stderr.splitlines()) == 1
+
+
 @pytest.mark.parametrize("algo", sorted(ALGOS))
 def test_every_zoo_entry_builds(algo: str) -> None:
     from sb3_magac.experiment import TrainSpec, build, resolve_config
