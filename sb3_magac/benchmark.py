@@ -20,7 +20,6 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -31,7 +30,7 @@ import numpy as np
 
 from .experiment import TrainSpec, checkpoints, train_run
 from .hyperparams import algo_class
-from .tuning import default_storage, make_study
+from .tuning import _optuna, default_storage, heartbeat_api, make_study
 
 PAPER_EPISODES = 5000  # the paper: 5000 episodes of 25 steps per scenario
 EPISODE_STEPS = 25
@@ -161,7 +160,7 @@ def enqueue(study: Any, spec: BenchmarkSpec) -> int:
 
 def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> int:
     """Pop and run queued grid points until none is waiting or running; how many this worker ran."""
-    optuna = sys.modules.get("optuna") or __import__("optuna")
+    optuna = _optuna()
     keys = [run_key(a, e, s) for a in spec.algos for e in spec.envs for s in spec.seeds]
     ran = 0
 
@@ -174,13 +173,10 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> int:
         algo, env_id, seed = parse_key(key)
         return float(train_one(spec, algo, env_id, seed)["score"])
 
-    import warnings
-
     states = optuna.trial.TrialState
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     while True:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        with heartbeat_api():
             optuna.storages.fail_stale_trials(study)  # re-queues the runs of dead workers (heartbeat)
         waiting = study.get_trials(deepcopy=False, states=(states.WAITING,))
         if waiting:

@@ -239,7 +239,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         spec = transfer_spec(spec, args.envs)
     worker_argv = None
     if args.workers > 1:
-        argv = [a for a in sys.argv[1:]]
+        argv = list(sys.argv[1:])
         i = argv.index("--workers") if "--workers" in argv else -1
         if i >= 0:
             del argv[i:i + 2]

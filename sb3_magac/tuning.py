@@ -17,7 +17,8 @@ import contextlib
 import csv
 import os
 import time
-from collections.abc import Callable
+import warnings
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -79,19 +80,25 @@ def default_storage(log_folder: Path) -> str:
     return f"sqlite:///{Path(log_folder).resolve() / 'tune.db'}"
 
 
+@contextlib.contextmanager
+def heartbeat_api() -> Iterator[None]:
+    """optuna's heartbeat functions, without their "experimental" warnings."""
+    optuna = _optuna()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        yield
+
+
 def open_storage(url: str, heartbeat: int = 30, retries: int = 5) -> Any:
     """An optuna RDB storage with heartbeats (dead workers' trials are re-queued once).
 
     Two processes creating the tables of a new database at once can collide; creation is retried.
     """
-    import warnings
-
     optuna = _optuna()
     engine_kwargs = {"connect_args": {"timeout": 60}} if url.startswith("sqlite") else {"pool_pre_ping": True}
     for attempt in range(retries):
         try:
-            with warnings.catch_warnings():  # heartbeats are "experimental" in optuna's words
-                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            with heartbeat_api():
                 retry = getattr(optuna.storages, "RetryHeartbeatStaleTrialCallback", None)
                 callback = ({"heartbeat_stale_trial_callback": retry(max_retry=1)} if retry is not None else
                             {"failed_trial_callback": optuna.storages.RetryFailedTrialCallback(max_retry=1)})
