@@ -240,6 +240,17 @@ def write_tables(spec: BenchmarkSpec) -> tuple[Path, Path, list[Path]]:
     return md, csv_path, pngs
 
 
+def _over_seeds(runs: list[tuple[float, float]]) -> tuple[float, float]:
+    """Mean and 95% CI over seeds of ``(score, ci over episodes)`` runs; one seed keeps its episodes' CI."""
+    from .common.evaluation import confidence_interval
+
+    if not runs:
+        return float("nan"), float("nan")
+    means = np.asarray([m for m, _ in runs])
+    ci = confidence_interval(means) if len(runs) > 1 else runs[0][1]
+    return round(float(means.mean()), 2), round(float(ci), 2)
+
+
 def write_transfer(spec: BenchmarkSpec) -> tuple[Path, Path]:
     """The transfer table: each source model (trained at N=3), untouched, on every target N, beside MAGAC
     trained at that N; mean over seeds, 95% CI over seeds (over episodes for one seed)."""
@@ -250,20 +261,18 @@ def write_transfer(spec: BenchmarkSpec) -> tuple[Path, Path]:
 
     rows = []
     for source, targets in TRANSFER.items():
+        if source not in spec.envs:
+            continue
         models = [Path(i["model"]) for s in spec.seeds if (i := finished(run_dir(spec, "magac", source, s)))]
-        for target in targets:
+        for target in (t for t in targets if t in spec.envs):
             kwargs = env_kwargs_for(spec, target)
-            moved = [score(load_model("magac", m), target, spec.eval_episodes, **kwargs) for m in models]
-            trained = [i["score"] for s in spec.seeds if (i := finished(run_dir(spec, "magac", target, s)))]
-
-            def stats(values: list[Any]) -> tuple[float, float]:
-                if not values:
-                    return float("nan"), float("nan")
-                means = np.asarray([float(np.mean(v)) for v in values])
-                ci = confidence_interval(means) if len(means) > 1 else confidence_interval(np.asarray(values[0]))
-                return round(float(means.mean()), 2), round(ci, 2)
-
-            (m_mean, m_ci), (t_mean, t_ci) = stats(moved), stats(trained)
+            moved = []
+            for m in models:
+                episodes = score(load_model("magac", m), target, spec.eval_episodes, **kwargs)
+                moved.append((float(episodes.mean()), confidence_interval(episodes)))
+            trained = [(float(i["score"]), float(i.get("score_ci", float("nan"))))
+                       for s in spec.seeds if (i := finished(run_dir(spec, "magac", target, s)))]
+            (m_mean, m_ci), (t_mean, t_ci) = _over_seeds(moved), _over_seeds(trained)
             rows.append({"source": source, "target": target, "transferred": m_mean, "transferred_ci95": m_ci,
                          "trained_at_target": t_mean, "trained_ci95": t_ci, "seeds": len(models)})
     folder = Path(spec.log_folder)

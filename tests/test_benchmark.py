@@ -84,3 +84,37 @@ def test_a_killed_worker_is_resumed_from_its_checkpoint(tmp_path: Path) -> None:
     states = sorted(t.state.name for t in trials if "run" in t.user_attrs)
     assert states == ["COMPLETE", "FAIL"]  # the dead worker's trial failed, its retry completed: one result
     assert "| cover-3 | magac |" in (tmp_path / "bm" / "benchmark.md").read_text()
+
+
+def test_transfer_runs_the_cover3_model_untouched_at_other_n(tmp_path: Path) -> None:
+    import hashlib
+
+    res = bench(tmp_path, "--transfer", "--envs", "cover-3", "cover-5", "--seeds", "0", "--budget", "8")
+    assert res.returncode == 0, res.stderr
+    folder = tmp_path / "bm" / "transfer"
+    source = folder / "magac" / "cover-3_1" / "cover-3.zip"
+    digest = hashlib.sha256(source.read_bytes()).hexdigest()
+    config = (folder / "magac" / "cover-3_1" / "config.yml").read_text()
+    assert "num_agent_neighbors: 2" in config and "num_landmark_neighbors: 3" in config  # fixed-size obs
+    rows = (folder / "transfer.csv").read_text().splitlines()
+    assert rows[0].startswith("source,target,transferred") and len(rows) == 3  # cover-3 -> cover-3, cover-5
+    moved = {r.split(",")[1]: float(r.split(",")[2]) for r in rows[1:]}
+    assert set(moved) == {"cover-3", "cover-5"} and all(np.isfinite(v) for v in moved.values())
+    # the N=5 score is on the cover-5 scale (5 agents, 5 landmarks): far below any cover-3 score
+    assert moved["cover-5"] < moved["cover-3"]
+    assert "| cover-3 | cover-5 |" in (folder / "transfer.md").read_text()
+
+    again = bench(tmp_path, "--transfer", "--envs", "cover-3", "cover-5", "--seeds", "0", "--budget", "8")
+    assert again.returncode == 0, again.stderr
+    assert "0 runs queued now, 0 run by this worker" in again.stdout
+    assert hashlib.sha256(source.read_bytes()).hexdigest() == digest  # the source model is never retrained
+
+
+def test_confidence_interval_over_few_seeds_uses_students_t() -> None:
+    from sb3_magac.common.evaluation import confidence_interval
+
+    scores = np.array([-100.0, -110.0, -120.0])  # std 10 over 3 seeds
+    assert abs(confidence_interval(scores) - 4.303 * 10 / np.sqrt(3)) < 1e-6  # t(2), not the normal 1.96
+    many = np.random.default_rng(0).normal(size=1000)
+    assert abs(confidence_interval(many) - 1.96 * many.std(ddof=1) / np.sqrt(1000)) < 1e-9
+    assert np.isnan(confidence_interval(np.array([1.0])))

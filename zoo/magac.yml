@@ -25,6 +25,11 @@ default: &table1
 # Checked at that budget (sb3-magac train -n 45000, seeds 0 and 1, 200 evaluation episodes each;
 #   docs/results.md): this entry -119.94 / -113.64 (mean -116.79), the paper's Table 1 settings
 #   (the default entry) -123.55 / -143.79 (mean -133.67). n_timesteps stays the paper's budget.
+# Then global_reward changed from the tuning's "team" to "reward" (team + the agent's collisions, which
+#   the score counts): at 25k env steps, seed 0, 1000 evaluation episodes (sb3-magac train --algo magac
+#   --env cover-3 -n 75000 --final-episodes 1000 -params global_reward:...): "team" -116.48, "reward"
+#   -107.69; with "reward": gamma 0.95 -108.56, gamma 0.99 -118.15, n_envs 1 -108.89, hidden 128 -106.28
+#   (twice the time). docs/results.md, issue 5.
 cover-3:
   <<: *table1
   learning_rate: 0.00097
@@ -32,7 +37,7 @@ cover-3:
   gamma: 0.9
   tau: 0.01
   ent_coef: 0.01
-  global_reward: team
+  global_reward: reward
   policy_kwargs: {hidden_dim: 64, net_arch: [64, 64], n_graph_layers: 0}
 
 # the paper's Table 1 at the paper's budget (not tuned here)

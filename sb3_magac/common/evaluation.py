@@ -38,10 +38,20 @@ def episode_scores(model: BaseAlgorithm | Any, env: VecEnv, n_episodes: int, det
     return np.asarray(scores[:n_episodes])
 
 
-def confidence_interval(x: np.ndarray, z: float = 1.96) -> float:
-    """Half-width of the normal-approximation 95% confidence interval of the mean."""
+# Student's t, 97.5% quantile, by degrees of freedom (beyond the last: the normal 1.96)
+_T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
+         12: 2.179, 15: 2.131, 20: 2.086, 30: 2.042, 60: 2.000, 120: 1.980}
+
+
+def t_quantile(df: int) -> float:
+    """The 97.5% quantile of Student's t with ``df`` degrees of freedom (the nearest tabled df at or below)."""
+    return next((_T975[k] for k in sorted(_T975, reverse=True) if k <= df), _T975[1]) if df <= 120 else 1.96
+
+
+def confidence_interval(x: np.ndarray) -> float:
+    """Half-width of the 95% confidence interval of the mean (Student's t: 3 seeds are not 1000 episodes)."""
     x = np.asarray(x, dtype=float)
-    return float(z * x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
+    return float(t_quantile(len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
 
 
 class ScoreLogCallback(BaseCallback):
