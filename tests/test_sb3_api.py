@@ -101,4 +101,9 @@ def test_replay_buffer_is_joint_and_saves(tmp_path) -> None:
     other.load_replay_buffer(tmp_path / "buf.pkl")
     assert other.replay_buffer.pos == buf.pos
     np.testing.assert_array_equal(other.replay_buffer.observations, buf.observations)
+    # only the filled rows are written; the loaded buffer has its whole capacity again
+    assert buf.pos < buf.buffer_size and (tmp_path / "buf.pkl").stat().st_size < buf.nbytes() / 100
+    assert other.replay_buffer.buffer_size == buf.buffer_size and other.replay_buffer.nbytes() == buf.nbytes()
+    for key in MultiAgentReplayBuffer.ARRAYS:
+        np.testing.assert_array_equal(getattr(other.replay_buffer, key), getattr(buf, key))
     other.learn(60)  # and it trains from the loaded buffer

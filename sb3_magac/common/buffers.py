@@ -60,10 +60,31 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         self.dones = np.zeros((rows, c), dtype=np.float32)
         self.timeouts = np.zeros((rows, c), dtype=np.float32)
 
+    ARRAYS = ("observations", "next_observations", "actions", "rewards", "team_rewards", "individual_rewards",
+              "dones", "timeouts")
+
     def nbytes(self) -> int:
         """Bytes held by the arrays."""
-        return sum(getattr(self, k).nbytes for k in ("observations", "next_observations", "actions", "rewards",
-                                                     "team_rewards", "individual_rewards", "dones", "timeouts"))
+        return sum(getattr(self, k).nbytes for k in self.ARRAYS)
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle only the filled rows (``save_replay_buffer`` of a 1e6 buffer after 10k steps stays small)."""
+        state = self.__dict__.copy()
+        if not self.full:
+            for k in self.ARRAYS:
+                state[k] = state[k][:self.pos]
+            state["_allocated_rows"] = self.buffer_size
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        rows = state.pop("_allocated_rows", None)
+        self.__dict__.update(state)
+        if rows is not None:  # re-allocate the whole buffer, the stored rows first
+            for k in self.ARRAYS:
+                filled = getattr(self, k)
+                whole = np.zeros((rows, *filled.shape[1:]), dtype=filled.dtype)
+                whole[:len(filled)] = filled
+                setattr(self, k, whole)
 
     def _joint(self, x: np.ndarray) -> np.ndarray:
         return np.asarray(x, dtype=np.float32).reshape(self.n_copies, self.n_agents, -1)
