@@ -98,6 +98,18 @@ def _resolve_model(args: argparse.Namespace) -> Path:
     return model_path(run, train_env, args.load_best, args.load_checkpoint)
 
 
+def _env_kwargs(args: argparse.Namespace, model: Path) -> dict[str, Any]:
+    """The env kwargs the model was trained with (``env_kwargs`` of the ``config.yml`` beside it, as rl-zoo
+    reads its saved config), updated by ``--env-kwargs``."""
+    import yaml
+
+    config = model.parent / "config.yml"
+    saved = (yaml.safe_load(config.read_text()) or {}).get("env_kwargs") or {} if config.is_file() else {}
+    if saved:
+        print(f"env kwargs of the training run ({config}): {saved}", flush=True)
+    return {**saved, **parse_overrides(args.env_kwargs, "--env-kwargs")}
+
+
 def _record(model: Any, args: argparse.Namespace, env_kwargs: dict[str, Any], out: Path) -> Path:
     """Headless video of ``args.n_episodes`` episodes through ``rgb_array`` frames: GIF (Pillow) or MP4."""
     from .wrappers import make_vec_env
@@ -140,7 +152,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     _threads(args.threads)
     algo_class(args.algo)
     path = _resolve_model(args)
-    env_kwargs = parse_overrides(args.env_kwargs, "--env-kwargs")
+    env_kwargs = _env_kwargs(args, path)
     model = load_model(args.algo.lower(), path, device=args.device)
     if args.record:
         out = _record(model, args, env_kwargs, Path(args.record))

@@ -114,11 +114,15 @@ def test_evaluate_on_another_n(trained: Path) -> None:
     res = cli("train", "--env", "cover-3", "-n", "600", "--eval-freq", "-1", "--final-episodes", "0", *FAST, *po,
               "--no-progress", "-f", "po", cwd=trained)
     assert res.returncode == 0, res.stderr
-    moved = cli("evaluate", "--env", "cover-5", "--train-env", "cover-3", "-f", "po", "--n-episodes", "5", *po,
-                cwd=trained)
+    moved = cli("evaluate", "--env", "cover-5", "--train-env", "cover-3", "-f", "po", "--n-episodes", "5",
+                cwd=trained)  # the run's env kwargs (config.yml) are used without being repeated
     assert moved.returncode == 0 and "on cover-5: score" in moved.stdout, moved.stderr
-    bad = cli("evaluate", "--env", "cover-5", "--train-env", "cover-3", "--n-episodes", "5", cwd=trained)
+    assert "env kwargs of the training run" in moved.stdout and "num_landmark_neighbors': 3" in moved.stdout
+    bad = cli("evaluate", "--env", "cover-5", "--train-env", "cover-3", "-f", "po", "--n-episodes", "5",
+              "--env-kwargs", "num_agent_neighbors:4", cwd=trained)  # another observation size
     assert bad.returncode == 2 and "num_agent_neighbors" in bad.stderr and len(bad.stderr.splitlines()) == 1
+    plain = cli("evaluate", "--env", "cover-5", "--train-env", "cover-3", "--n-episodes", "5", cwd=trained)
+    assert plain.returncode == 2 and "num_agent_neighbors" in plain.stderr  # trained on cover-3's full obs
 
 
 @pytest.mark.parametrize("algo", sorted(ALGOS))
