@@ -20,6 +20,7 @@ converted to env steps in one place, ``env_steps_of``.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import re
@@ -396,16 +397,23 @@ def build(spec: TrainSpec, config: dict[str, Any]) -> tuple[BaseAlgorithm, Any]:
     return model, env
 
 
+@functools.lru_cache(maxsize=1)
 def source_commit() -> str | None:
-    """The git commit of this package's source tree, when it is a checkout (recorded in results.json)."""
+    """The git commit of this package's source tree when it is a checkout (``+dirty`` with uncommitted
+    changes), recorded in results.json. Read once per process, at the first run: the code a long worker
+    runs is what it imported then, whatever is committed while it trains."""
     import subprocess
 
+    root = Path(__file__).resolve().parent
     try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).parent, text=True,
-                             capture_output=True, timeout=5)
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, text=True, capture_output=True,
+                             timeout=5)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "."], cwd=root, text=True,
+                               capture_output=True, timeout=5).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return None
-    return out.stdout.strip() or None if out.returncode == 0 else None
+    commit = out.stdout.strip() if out.returncode == 0 else ""
+    return (commit + ("+dirty" if dirty else "")) or None
 
 
 def _write_yaml(path: Path, data: Any) -> None:
@@ -419,6 +427,7 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
     Ctrl-C saves the model (atomically) and re-raises ``KeyboardInterrupt`` after writing ``results.json``
     with ``"interrupted": true``.
     """
+    commit = source_commit()  # before training: the code this process runs
     config = resolve_config(spec.algo, spec.env_id, spec.params, spec.env_kwargs)
     if spec.trained_agent is not None:  # continue: the run's own config (when beside the zip) plus overrides
         previous = Path(spec.trained_agent).with_name("config.yml")
@@ -465,7 +474,7 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
                               "timesteps": int(model.num_timesteps),
                               "env_steps": int(env_steps_of(model.num_timesteps, n_agents)),
                               "n_agents": n_agents, "wall_time_s": round(wall, 1), "interrupted": interrupted,
-                              "commit": source_commit()}
+                              "commit": commit}
     if not interrupted and spec.final_episodes > 0:
         scores = score(model, spec.env_id, spec.final_episodes, **config.get("env_kwargs", {}))
         result.update(score=float(scores.mean()), score_ci=confidence_interval(scores), score_std=float(scores.std()),

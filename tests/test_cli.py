@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -54,6 +55,8 @@ def test_train_writes_rl_zoo_layout(trained: Path) -> None:
     assert rows[0] == "r,l,t,env_steps" and len(rows) - 1 == 1000 // 25  # every episode of 2 copies
     res = json.loads((run / "results.json").read_text())
     assert res["timesteps"] == 3000 and res["n_episodes"] == 20 and np.isfinite(res["score"])
+    if (Path(__file__).parents[1] / ".git").exists():  # a checkout: the commit the run's code came from
+        assert re.fullmatch(r"[0-9a-f]{7,40}(\+dirty)?", res["commit"] or ""), res["commit"]
     assert "sb3-magac train --env cover-3" in (run / "command.txt").read_text()
     assert yaml.safe_load((run / "args.yml").read_text())["seed"] == 3
 
