@@ -283,8 +283,11 @@ def write_transfer(spec: BenchmarkSpec) -> tuple[Path, Path]:
         writer.writerows(rows)
     lines = ["| trained on | run on | transferred (no training at N) | MAGAC trained at N | seeds |",
              "|---|---|---:|---:|---:|"]
-    lines += [f"| {r['source']} | {r['target']} | {r['transferred']:.2f} ± {r['transferred_ci95']:.2f} | "
-              f"{r['trained_at_target']:.2f} ± {r['trained_ci95']:.2f} | {r['seeds']} |" for r in rows]
+    def cell(mean: float, ci: float) -> str:
+        return "not run" if np.isnan(mean) else f"{mean:.2f} ± {ci:.2f}"
+
+    lines += [f"| {r['source']} | {r['target']} | {cell(r['transferred'], r['transferred_ci95'])} | "
+              f"{cell(r['trained_at_target'], r['trained_ci95'])} | {r['seeds']} |" for r in rows]
     md.write_text("\n".join(lines) + "\n")
     return md, csv_path
 
