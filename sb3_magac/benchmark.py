@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import os
 import subprocess
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -145,8 +146,11 @@ def train_one(spec: BenchmarkSpec, algo: str, env_id: str, seed: int) -> dict[st
 
 
 def enqueue(study: Any, spec: BenchmarkSpec) -> int:
-    """Queue every grid point not queued yet; how many were added."""
-    queued = {t.user_attrs.get("run") for t in study.get_trials(deepcopy=False)}
+    """Queue every grid point not queued, running or done yet (a failed run is queued again); how many
+    were added."""
+    states = _optuna().trial.TrialState
+    queued = {t.user_attrs.get("run") for t in study.get_trials(
+        deepcopy=False, states=(states.WAITING, states.RUNNING, states.COMPLETE))}
     added = 0
     for seed in spec.seeds:  # seed-major: a partial benchmark has every cell of the first seeds
         for env_id in spec.envs:
@@ -158,20 +162,31 @@ def enqueue(study: Any, spec: BenchmarkSpec) -> int:
     return added
 
 
-def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> int:
-    """Pop and run queued grid points until none is waiting or running; how many this worker ran."""
+def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
+    """Pop and run queued grid points until none is waiting or running; how many this worker ran, and how
+    many of those failed.
+
+    The run is the trial's ``run`` user attribute, whatever grid queued it: a worker helps with every run
+    of its study (one study = one budget; another budget needs another ``--study-name``). Adding algorithms,
+    env ids or seeds to a study later queues just the new runs.
+    """
     optuna = _optuna()
-    keys = [run_key(a, e, s) for a in spec.algos for e in spec.envs for s in spec.seeds]
-    ran = 0
+    ran, failed = 0, 0
 
     def objective(trial: Any) -> float:
+        nonlocal failed
         if "run" not in trial.user_attrs:  # not a queued run: another worker took the last one first
             trial.set_user_attr("empty", True)
             raise optuna.TrialPruned("no queued run left")
-        key = trial.suggest_categorical("run", keys)
+        key = trial.user_attrs["run"]
         trial.set_user_attr("worker", f"{os.uname().nodename}:{os.getpid()}")
         algo, env_id, seed = parse_key(key)
-        return float(train_one(spec, algo, env_id, seed)["score"])
+        try:
+            return float(train_one(spec, algo, env_id, seed)["score"])
+        except (ValueError, RuntimeError) as err:
+            failed += 1
+            print(f"sb3-magac benchmark: run {key} failed: {err}", file=sys.stderr, flush=True)
+            raise
 
     states = optuna.trial.TrialState
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -184,7 +199,7 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> int:
             ran += 1
             continue
         if not study.get_trials(deepcopy=False, states=(states.RUNNING,)):
-            return ran
+            return ran, failed
         time.sleep(poll)  # others are running: wait, in case one dies and its run comes back
 
 
@@ -300,7 +315,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
         algo_class(algo)
     storage = spec.storage or default_storage(spec.log_folder)
     if report_only:
-        out: dict[str, Any] = {"storage": storage, "added": 0, "ran": 0, "failed_workers": 0}
+        out: dict[str, Any] = {"storage": storage, "added": 0, "ran": 0, "failed": 0, "failed_workers": 0}
         out["table"], out["csv"], out["figures"] = write_tables(spec)
         if spec.transfer:
             out["transfer"], out["transfer_csv"] = write_transfer(spec)
@@ -309,12 +324,12 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     added = 0 if worker_only else enqueue(study, spec)
     children = [subprocess.Popen(worker_argv) for _ in range(workers - 1)] if worker_argv else []
     try:
-        ran = work(spec, study)
+        ran, failed = work(spec, study)
     finally:
         for child in children:
             child.wait()
-    out = {"storage": storage, "added": added, "ran": ran,
-                           "failed_workers": sum(c.returncode != 0 for c in children)}
+    out = {"storage": storage, "added": added, "ran": ran, "failed": failed,
+           "failed_workers": sum(c.returncode != 0 for c in children)}
     if not worker_only:
         out["table"], out["csv"], out["figures"] = write_tables(spec)
         if spec.transfer:

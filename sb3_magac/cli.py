@@ -257,14 +257,16 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
             del argv[i:i + 2]
         worker_argv = [sys.executable, "-m", "sb3_magac", *argv, "--worker"]
     res = benchmark(spec, args.workers, args.worker, worker_argv, args.report)
-    print(f"benchmark on {res['storage']}: {res['added']} runs queued now, {res['ran']} run by this worker")
+    print(f"benchmark on {res['storage']}: {res['added']} runs queued now, {res['ran']} run by this worker"
+          + (f", {res['failed']} failed (see above; re-running the command queues them again)"
+             if res["failed"] else ""))
     if "table" in res:
         print(Path(res["table"]).read_text(), end="")
         print(f"table:   {res['table']}, {res['csv']}\nfigures: {', '.join(str(p) for p in res['figures'])}")
     if "transfer" in res:
         print(Path(res["transfer"]).read_text(), end="")
         print(f"transfer: {res['transfer']}, {res['transfer_csv']}")
-    return 1 if res["failed_workers"] else 0
+    return 1 if res["failed_workers"] or res["failed"] else 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

@@ -54,6 +54,12 @@ def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
     assert len(_trials(tmp_path)) == len(trials)
     assert {p: p.stat().st_mtime for p in before} == before  # nothing trained again
 
+    more = bench(tmp_path, "--algos", *ALGOS, "sac", "--budget", "12")  # the grid grows: only the new runs
+    assert more.returncode == 0, more.stderr
+    assert "2 runs queued now, 2 run by this worker" in more.stdout and "failed" not in more.stdout
+    assert {p: p.stat().st_mtime for p in before} == before
+    assert "| cover-3 | sac |" in (tmp_path / "bm" / "benchmark.md").read_text()
+
 
 def test_a_killed_worker_is_resumed_from_its_checkpoint(tmp_path: Path) -> None:
     args = ["benchmark", "--algos", "magac", "--envs", "cover-3", "--seeds", "0", "--budget", "40",
