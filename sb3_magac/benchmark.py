@@ -219,17 +219,14 @@ def write_tables(spec: BenchmarkSpec) -> tuple[Path, Path, list[Path]]:
     """Table 2 (markdown and CSV) and one learning-curve figure per env id."""
     import csv
 
-    from .common.evaluation import confidence_interval
     from .plotting import collect, plot_curves
 
     found = results(spec)
     rows = []
     for env_id, per_algo in found.items():
         for algo, infos in per_algo.items():
-            scores = np.asarray([i["score"] for i in infos])
-            ci = confidence_interval(scores) if len(scores) > 1 else float(infos[0].get("score_ci", float("nan")))
-            rows.append({"env_id": env_id, "algo": algo, "score": round(float(scores.mean()), 2),
-                         "ci95": round(float(ci), 2), "seeds": len(scores),
+            mean, ci = _over_seeds([(float(i["score"]), float(i.get("score_ci", float("nan")))) for i in infos])
+            rows.append({"env_id": env_id, "algo": algo, "score": mean, "ci95": ci, "seeds": len(infos),
                          "episodes_per_seed": min(int(i["n_episodes"]) for i in infos),
                          "env_steps": int(infos[0]["env_steps"]),
                          "wall_time_s": round(float(np.mean([i["wall_time_s"] for i in infos])), 1)})
