@@ -12,7 +12,9 @@ import torch as th
 from helpers import fixed_batch
 
 from sb3_magac import MAGAC
-from sb3_magac.common.graph import aggregate_others
+from sb3_magac.common.graph import AttentionAggregation, aggregate_others
+from sb3_magac.magac.policies import GlobalCritic
+from sb3_magac.masac.policies import ConcatCritic
 from sb3_magac.wrappers import make_vec_env
 
 SMALL = {"hidden_dim": 32, "net_arch": [32, 32]}
@@ -37,7 +39,55 @@ def test_aggregate_others_matches_brute_force(how: str) -> None:
     assert th.equal(aggregate_others(m[:, :1], how), th.zeros_like(m[:, :1]))
 
 
+def test_attention_weights_the_others_and_reduces_to_the_mean() -> None:
+    th.manual_seed(0)
+    att, h, m = AttentionAggregation(8, 2), th.randn(3, 4, 8), th.randn(3, 4, 8)
+    w = att.weights(h)  # (B, heads, N, N)
+    assert th.allclose(w.sum(-1), th.ones(3, 2, 4)) and w.diagonal(dim1=-2, dim2=-1).abs().max() == 0
+    assert w.std() > 0.05  # learned scores: not the mean already
+    want = th.einsum("bhij,bjhd->bihd", w, m.view(3, 4, 2, 4)).reshape(3, 4, 8)
+    assert th.allclose(att(h, m), want, atol=1e-6)
+    assert th.allclose(att(h, m, broadcast=False), want, atol=1e-6)  # both code paths, same numbers
+    assert th.allclose(att.weights(h, broadcast=False), w, atol=1e-6)
+    th.nn.init.zeros_(att.query.weight)  # equal scores: exactly Algorithm 1's mean over j != i
+    assert th.allclose(att(h, m), aggregate_others(m, "mean"), atol=1e-6)
+    assert th.equal(att(h[:, :1], m[:, :1]), th.zeros_like(m[:, :1]))
+    with pytest.raises(ValueError, match="multiple of attention_heads"):
+        AttentionAggregation(6, 4)
+
+
+def test_attention_global_critic_is_equivariant_and_reads_the_others_actions() -> None:
+    th.manual_seed(0)
+    critic = GlobalCritic(8, 2, [16, 16], th.nn.ReLU, n_critics=2, n_layers=1, aggregation="attention",
+                          attention_heads=4)
+    s, a = th.randn(5, 3, 8), th.rand(5, 3, 2) * 2 - 1
+    q, perm = critic(s, a), th.tensor([2, 0, 1])
+    assert q.shape == (2, 5, 3)
+    assert th.allclose(critic(s[:, perm], a[:, perm]), q[:, :, perm], atol=1e-5)
+    a2 = a.clone()
+    a2[:, 1] = -a2[:, 1]  # agent 1 acts otherwise: agent 0's Q_g(s_0, a) must change
+    assert (critic(s, a2)[:, :, 0] - q[:, :, 0]).abs().max() > 1e-4
+
+
+@pytest.mark.parametrize("critic", ["mean", "attention", "concat"])
+def test_detach_others_sends_the_actor_gradient_to_the_own_action_only(critic: str) -> None:
+    th.manual_seed(0)
+    if critic == "concat":
+        net = ConcatCritic(8, 2, 3, [16, 16], th.nn.ReLU, n_critics=2)
+    else:
+        net = GlobalCritic(8, 2, [16, 16], th.nn.ReLU, n_critics=2, n_layers=2, aggregation=critic)
+    s = th.randn(4, 3, 8)
+    for detach in (False, True):
+        a = (th.rand(4, 3, 2) * 2 - 1).requires_grad_(True)
+        q = net(s, a, detach_others=detach)
+        (grad,) = th.autograd.grad(q[:, :, 0].sum(), a)  # d Q_g(s_0, a) / d a
+        assert grad[:, 0].abs().max() > 1e-4  # the own action always moves Q_g(s_0, .)
+        assert (grad[:, 1:].abs().max() == 0) == detach  # the others' only without detach_others
+        assert th.allclose(q, net(s, a))  # the values are the same either way
+
+
 @pytest.mark.parametrize("extra", [{"aggregation": "mean"}, {"aggregation": "max"}, {"aggregation": "sum"},
+                                   {"aggregation": "attention", "n_graph_layers": 2},
                                    {"skip": True, "residual": True}, {"encoder_mode": "separate"}])
 def test_permutation_equivariance(extra: dict) -> None:
     model = small_model(policy_kwargs={**SMALL, **extra})

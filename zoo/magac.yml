@@ -30,6 +30,13 @@ default: &table1
 #   --env cover-3 -n 75000 --final-episodes 1000 -params global_reward:...): "team" -116.48, "reward"
 #   -107.69; with "reward": gamma 0.95 -108.56, gamma 0.99 -118.15, n_envs 1 -108.89, hidden 128 -106.28
 #   (twice the time). docs/results.md, issue 5.
+# Then the networks (session 4, same budget and protocol, seed 0; MAAC's seed 0 there: -96.36): the actor
+#   on its own encoder (encoder_mode separate) -105.95, the actor loss training the encoder -109.59; the
+#   global critic attending over the others' [s_j, a_j] (critic_aggregation attention) -106.08, with a
+#   separate actor encoder -100.25 (detach_others: true -100.69), + hidden 128 -97.45, + 2 critic graph
+#   layers -94.85 (this entry; 2-3x the update time of the mean critic), gamma 0.95 instead -101.64,
+#   the paper's Table 1 rates and batch instead -101.99. The paper's mean aggregation is the default
+#   entry's and the other env ids'.
 cover-3:
   <<: *table1
   learning_rate: 0.00097
@@ -38,7 +45,8 @@ cover-3:
   tau: 0.01
   ent_coef: 0.01
   global_reward: reward
-  policy_kwargs: {hidden_dim: 64, net_arch: [64, 64], n_graph_layers: 0}
+  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
+                  critic_aggregation: attention, critic_graph_layers: 2}
 
 # the paper's Table 1 at the paper's budget (not tuned here)
 cover-10:

@@ -1,18 +1,21 @@
 """The observation encoder (eq. 8) and the graph state encoder (Algorithm 1) of MAGAC.
 
 Everything here works on joint tensors ``(B, N, ...)``: B samples (env copies) of N agents. No weight
-depends on N and no N x N tensor is ever built: aggregating over the *other* agents is O(N)
-(``(sum - self) / (N - 1)`` for the mean; a top-2 for the max).
+depends on N. The fixed aggregations build no N x N tensor: aggregating over the *other* agents is O(N)
+(``(sum - self) / (N - 1)`` for the mean; a top-2 for the max). ``"attention"`` (an option, not the
+paper's) weighs the others by a learned softmax and is O(N^2) per sample.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import torch as th
 from torch import nn
 
-AGGREGATIONS = ("mean", "sum", "max")
+AGGREGATIONS = ("mean", "sum", "max", "attention")
+FIXED_AGGREGATIONS = AGGREGATIONS[:3]
 
 
 def aggregate_others(messages: th.Tensor, how: str = "mean") -> th.Tensor:
@@ -31,7 +34,7 @@ def aggregate_others(messages: th.Tensor, how: str = "mean") -> th.Tensor:
         top, idx = messages.topk(2, dim=1)  # (B, 2, H): the largest and second largest per feature
         is_argmax = idx[:, :1] == th.arange(n, device=messages.device).view(1, n, 1)  # (B, N, H)
         return th.where(is_argmax, top[:, 1:2], top[:, :1])
-    raise ValueError(f"unknown aggregation {how!r}; use one of {AGGREGATIONS}")
+    raise ValueError(f"unknown aggregation {how!r}; use one of {FIXED_AGGREGATIONS}")
 
 
 def mlp(in_dim: int, hidden: Sequence[int], out_dim: int | None, activation_fn: type[nn.Module]) -> nn.Sequential:
@@ -69,15 +72,76 @@ class ObservationEncoder(nn.Module):
         return h
 
 
+class AttentionAggregation(nn.Module):
+    """A learned weighting of the others' messages, in place of Algorithm 1's mean:
+    ``AGG_i = [sum_{j != i} softmax_{j != i}(q_i^h . k_j^h / sqrt(d)) m_j^h]_h``, with ``q_i = W_q h_i``,
+    ``k_j = W_k h_j`` and head h owning the slice ``h*d:(h+1)*d`` of the message (``d = dim / n_heads``).
+
+    Graph attention (Velickovic et al. 2018) in the dot-product form of MAAC's critic (Iqbal & Sha 2019).
+    The weights sum to one over j != i, so with equal scores it *is* the mean. ``(B, N, H) -> (B, N, H)``.
+
+    Two ways to the same numbers: broadcast products for a few agents, batched matmuls for many (one
+    forward + backward, B=256, H=64, 4 heads, one thread: N=3 1.3 ms vs 3.6 ms, N=10 19 ms vs 13 ms).
+    """
+
+    BROADCAST_MAX_AGENTS = 5
+
+    def __init__(self, dim: int, n_heads: int) -> None:
+        super().__init__()
+        if n_heads < 1 or dim % n_heads:
+            raise ValueError(f"attention: the width {dim} is not a multiple of attention_heads {n_heads}")
+        self.n_heads, self.head_dim = n_heads, dim // n_heads
+        self.query = nn.Linear(dim, dim, bias=False)
+        self.key = nn.Linear(dim, dim, bias=False)
+
+    def _heads(self, x: th.Tensor) -> th.Tensor:
+        """``(B, N, n_heads * d) -> (B, N, n_heads, d)``."""
+        return x.reshape(*x.shape[:2], self.n_heads, self.head_dim)
+
+    def _scores_weights(self, h: th.Tensor, broadcast: bool, others: th.Tensor | None = None) -> th.Tensor:
+        """The weights in the layout of each path: ``(B, N, N, heads)`` (broadcast) or ``(B, heads, N, N)``.
+        The keys read ``others`` (default ``h``)."""
+        n = h.shape[1]
+        q, k = self._heads(self.query(h)), self._heads(self.key(h if others is None else others))
+        eye = th.eye(n, dtype=th.bool, device=h.device)
+        if broadcast:
+            scores = (q.unsqueeze(2) * k.unsqueeze(1)).sum(-1)  # [b, i, j, head]
+            return th.softmax(scores.masked_fill(eye.unsqueeze(-1), float("-inf")) / math.sqrt(self.head_dim), dim=2)
+        scores = q.transpose(1, 2) @ k.permute(0, 2, 3, 1)  # [b, head, i, j]
+        return th.softmax(scores.masked_fill(eye, float("-inf")) / math.sqrt(self.head_dim), dim=-1)
+
+    def _broadcast(self, n: int, broadcast: bool | None) -> bool:
+        return n <= self.BROADCAST_MAX_AGENTS if broadcast is None else broadcast
+
+    def weights(self, h: th.Tensor, broadcast: bool | None = None) -> th.Tensor:
+        """The attention weights ``w[b, head, i, j]``, ``(B, n_heads, N, N)``: zero on the diagonal, rows
+        summing to one over j."""
+        broadcast = self._broadcast(h.shape[1], broadcast)
+        w = self._scores_weights(h, broadcast)
+        return w.permute(0, 3, 1, 2) if broadcast else w
+
+    def forward(self, h: th.Tensor, messages: th.Tensor, broadcast: bool | None = None,
+                others: th.Tensor | None = None) -> th.Tensor:
+        """``AGG (B, N, H)``: queries from ``h``, keys from ``others`` (default ``h``), values ``messages``."""
+        b, n, width = messages.shape
+        if n == 1:  # a lone node receives zeros, as with the fixed aggregations
+            return th.zeros_like(messages)
+        broadcast = self._broadcast(n, broadcast)
+        w, m = self._scores_weights(h, broadcast, others), self._heads(messages)  # m: (B, N, heads, d)
+        out = (w.unsqueeze(-1) * m.unsqueeze(1)).sum(2) if broadcast else (w @ m.transpose(1, 2)).transpose(1, 2)
+        return out.reshape(b, n, width)  # out: (B, N, heads, d)
+
+
 class GraphLayer(nn.Module):
     """One iteration of Algorithm 1: ``h_i <- sigma(W_f [h_i, AGG_{j != i} W_v h_j])``.
 
     With ``residual=True`` the layer adds its input back, ``h_i <- h_i + sigma(...)``, so an agent's own
     encoding survives K rounds of averaging with the others (an option; off by default, as in the paper).
+    ``aggregation="attention"`` replaces the mean by ``AttentionAggregation`` (``attention_heads`` heads).
     """
 
     def __init__(self, in_dim: int, out_dim: int, activation_fn: type[nn.Module], aggregation: str,
-                 residual: bool = False) -> None:
+                 residual: bool = False, attention_heads: int = 4) -> None:
         super().__init__()
         if aggregation not in AGGREGATIONS:
             raise ValueError(f"unknown aggregation {aggregation!r}; use one of {AGGREGATIONS}")
@@ -87,9 +151,17 @@ class GraphLayer(nn.Module):
         self.W_f = nn.Linear(2 * in_dim, out_dim)
         self.act = activation_fn()
         self.aggregation, self.residual = aggregation, residual
+        self.attention = AttentionAggregation(in_dim, attention_heads) if aggregation == "attention" else None
 
-    def forward(self, h: th.Tensor) -> th.Tensor:
-        agg = aggregate_others(self.W_v(h), self.aggregation)  # (B, N, H)
+    def forward(self, h: th.Tensor, detach_others: bool = False) -> th.Tensor:
+        """One round. With ``detach_others`` the messages (and attention keys) read ``h.detach()``: node i's
+        output then carries a gradient to its own input ``h_i`` only."""
+        src = h.detach() if detach_others else h
+        messages = self.W_v(src)
+        if self.attention is not None:
+            agg = self.attention(h, messages, others=src)
+        else:
+            agg = aggregate_others(messages, self.aggregation)  # (B, N, H)
         out = self.act(self.W_f(th.cat([h, agg], dim=-1)))
         return h + out if self.residual else out
 
@@ -98,9 +170,9 @@ class GraphStateEncoder(nn.Module):
     """Algorithm 1: K graph layers over the agents' encodings; ``s_i = h_i^K``. ``(B, N, H) -> (B, N, H)``."""
 
     def __init__(self, dim: int, n_layers: int, activation_fn: type[nn.Module], aggregation: str,
-                 residual: bool = False) -> None:
+                 residual: bool = False, attention_heads: int = 4) -> None:
         super().__init__()
-        self.layers = nn.ModuleList(GraphLayer(dim, dim, activation_fn, aggregation, residual)
+        self.layers = nn.ModuleList(GraphLayer(dim, dim, activation_fn, aggregation, residual, attention_heads)
                                     for _ in range(n_layers))
 
     def forward(self, h: th.Tensor) -> th.Tensor:
@@ -119,7 +191,8 @@ def orthogonal_init(module: nn.Module, gain: float = 2**0.5) -> None:
     for m in module.modules():
         if isinstance(m, nn.Linear):
             nn.init.orthogonal_(m.weight, gain=gain)
-            nn.init.zeros_(m.bias)
+            if m.bias is not None:
+                nn.init.zeros_(m.bias)
 
 
 class StateEncoder(nn.Module):
@@ -127,10 +200,11 @@ class StateEncoder(nn.Module):
 
     def __init__(self, class_obs_dims: Sequence[int], hidden_dim: int, n_graph_layers: int,
                  activation_fn: type[nn.Module], aggregation: str, init: str = "orthogonal",
-                 residual: bool = False, skip: bool = False) -> None:
+                 residual: bool = False, skip: bool = False, attention_heads: int = 4) -> None:
         super().__init__()
         self.obs_encoder = ObservationEncoder(class_obs_dims, hidden_dim, activation_fn)
-        self.graph = GraphStateEncoder(hidden_dim, n_graph_layers, activation_fn, aggregation, residual)
+        self.graph = GraphStateEncoder(hidden_dim, n_graph_layers, activation_fn, aggregation, residual,
+                                       attention_heads)
         self.skip = skip
         self.features_dim = 2 * hidden_dim if skip else hidden_dim
         if init == "orthogonal":

@@ -30,6 +30,9 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
     :param dual_critic: MAGAC-DD: also train the local critic on individual rewards and mix it in.
     :param decay: eq. 12's factor, ``w2 <- w2 * decay`` per gradient step. The paper's Table 1 says
         "decay 0.001"; read here as ``1 - decay`` (w2 *= 0.999), see REFERENCE.md.
+    :param detach_others: the actor loss's ``Q_g(s_i, a)`` reads the other agents' actions detached, so agent
+        i's policy gradient comes from its own ``Q_g(s_i, a)`` only (MAAC's rule). Default ``False``: eq. 9's
+        gradient through every ``Q_g(s_j, a)`` that ``a_i`` enters.
     :param global_reward: what the global critic learns: ``"team"`` (the VecEnv's ``team_reward`` info,
         DESIGN.md's table) or ``"reward"`` (the VecEnv reward: on cover, team + the agent's collisions).
     """
@@ -42,6 +45,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                  tau: float = 0.005, gamma: float = 0.99, train_freq: int | tuple[int, str] = 1,
                  gradient_steps: int = 1, ent_coef: str | float = 0.02, target_entropy: str | float = "auto",
                  dual_critic: bool = False, decay: float = 0.999, global_reward: str = "team",
+                 detach_others: bool = False,
                  target_update_interval: int = 1, policy_kwargs: dict[str, Any] | None = None,
                  stats_window_size: int = 100, tensorboard_log: str | None = None, verbose: int = 0,
                  seed: int | None = None, device: th.device | str = "auto", _init_setup_model: bool = True) -> None:
@@ -49,6 +53,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
             raise ValueError(f"unknown global_reward {global_reward!r}; use one of {GLOBAL_REWARDS}")
         self.ent_coef, self.target_entropy = ent_coef, target_entropy
         self.dual_critic, self.decay, self.global_reward = dual_critic, decay, global_reward
+        self.detach_others = detach_others
         self.target_update_interval = target_update_interval
         self.local_weight = 1.0 if dual_critic else 0.0  # w2 (eq. 12); w1 = 1 - w2
         super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, buffer_size=buffer_size,
@@ -108,7 +113,8 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
             # eqs. 9-11: actor loss = alpha log pi(a_i|s_i) - (w1 Q_g(s_i, a) + w2 Q_i(s_i, a_i)), a ~ pi
             s_c = s.detach()
             with p.frozen_critics():  # the gradient flows through the actions only
-                q_pi = self.global_weight * p.global_critic(s_c, a_pi).min(dim=0).values  # (B, N)
+                q_g = p.global_critic(s_c, a_pi, detach_others=self.detach_others)
+                q_pi = self.global_weight * q_g.min(dim=0).values  # (B, N)
                 if self.dual_critic:
                     q_pi = q_pi + self.local_weight * p.local_critic(s_c, a_pi).min(dim=0).values
                 actor_loss = (alpha * log_pi - q_pi).mean()

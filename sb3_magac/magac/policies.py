@@ -74,22 +74,32 @@ class GlobalCritic(nn.Module):
     """
 
     def __init__(self, features_dim: int, action_dim: int, net_arch: Sequence[int],
-                 activation_fn: type[nn.Module], n_critics: int, n_layers: int, aggregation: str) -> None:
+                 activation_fn: type[nn.Module], n_critics: int, n_layers: int, aggregation: str,
+                 attention_heads: int = 4) -> None:
         super().__init__()
         width = net_arch[0] if net_arch else features_dim
         self.nets = nn.ModuleList(
             nn.ModuleDict({
                 "embed": mlp(features_dim + action_dim, [width], None, activation_fn),
-                "graph": nn.Sequential(*(GraphLayer(width, width, activation_fn, aggregation)
+                "graph": nn.Sequential(*(GraphLayer(width, width, activation_fn, aggregation,
+                                                    attention_heads=attention_heads)
                                          for _ in range(n_layers))),
                 "head": mlp(width, net_arch[1:], 1, activation_fn),
             })
             for _ in range(n_critics)
         )
 
-    def forward(self, s: th.Tensor, a: th.Tensor) -> th.Tensor:
+    def forward(self, s: th.Tensor, a: th.Tensor, detach_others: bool = False) -> th.Tensor:
+        """``Q_g (n_critics, B, N)``. With ``detach_others`` ``Q_g(s_i, a)`` reads the other agents' nodes
+        detached, so its gradient reaches ``a_i`` only (MAAC's policy-gradient rule)."""
         x = th.cat([s, a], dim=-1)  # (B, N, H + A): actions as node features
-        return th.stack([net["head"](net["graph"](net["embed"](x))).squeeze(-1) for net in self.nets])
+        out = []
+        for net in self.nets:
+            h = net["embed"](x)
+            for layer in net["graph"]:
+                h = layer(h, detach_others)
+            out.append(net["head"](h).squeeze(-1))
+        return th.stack(out)
 
 
 class GraphPolicy(AgentLayoutMixin, BasePolicy):
@@ -109,7 +119,10 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
     :param class_obs_dims: unpadded observation size per agent class (filled in from the env).
     :param hidden_dim: width of ``h_i`` and ``s_i``.
     :param n_graph_layers: K of Algorithm 1 (the paper: 3).
-    :param aggregation: "mean" (the paper), "max" or "sum".
+    :param aggregation: "mean" (the paper), "max", "sum" or "attention" (``AttentionAggregation``).
+    :param critic_aggregation: the global critic's aggregation over the others' ``[s_j, a_j]``
+        (default: ``aggregation``).
+    :param attention_heads: heads of the "attention" aggregation.
     :param net_arch: hidden sizes of the actor and critic heads.
     :param critic_graph_layers: graph layers of the global critic's action graph.
     :param encoder_init: "orthogonal" (default, see ``orthogonal_init``) or PyTorch's "default".
@@ -123,7 +136,8 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
                  aggregation: str = "mean", net_arch: Sequence[int] = (128, 128),
                  activation_fn: type[nn.Module] = nn.ReLU, encoder_mode: str = "critic", n_critics: int = 2,
                  critic_graph_layers: int = 1, encoder_init: str = "orthogonal", residual: bool = False,
-                 skip: bool = False, optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+                 skip: bool = False, critic_aggregation: str | None = None, attention_heads: int = 4,
+                 optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None, use_sde: bool = False) -> None:
         super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
                          optimizer_kwargs=optimizer_kwargs, squash_output=True)
@@ -139,6 +153,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         self.net_arch, self.activation_fn, self.encoder_mode = list(net_arch), activation_fn, encoder_mode
         self.n_critics, self.critic_graph_layers, self.encoder_init = n_critics, critic_graph_layers, encoder_init
         self.residual, self.skip = residual, skip
+        self.critic_aggregation, self.attention_heads = critic_aggregation, attention_heads
         action_dim = int(np.prod(action_space.shape))
 
         self.encoder = self.make_encoder()  # the critics' (and, unless "separate", the actor's) encoder
@@ -168,12 +183,14 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
     def make_encoder(self) -> nn.Module:
         """The state encoder, ``(B, N, D) -> (B, N, H)`` with ``features_dim``: eq. 8 + Algorithm 1."""
         return StateEncoder(self.class_obs_dims, self.hidden_dim, self.n_graph_layers, self.activation_fn,
-                            self.aggregation, init=self.encoder_init, residual=self.residual, skip=self.skip)
+                            self.aggregation, init=self.encoder_init, residual=self.residual, skip=self.skip,
+                            attention_heads=self.attention_heads)
 
     def make_global_critic(self, features_dim: int, action_dim: int) -> nn.Module:
         """The twin global critics ``Q_g(s_i, a)``, ``-> (n_critics, B, N)``: an action graph here."""
         return GlobalCritic(features_dim, action_dim, self.net_arch, self.activation_fn, self.n_critics,
-                            self.critic_graph_layers, self.aggregation)
+                            self.critic_graph_layers, self.critic_aggregation or self.aggregation,
+                            self.attention_heads)
 
     # ----- features ------------------------------------------------------------------------------
     def critic_features(self, obs: th.Tensor) -> th.Tensor:
@@ -217,7 +234,8 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
                     n_graph_layers=self.n_graph_layers, aggregation=self.aggregation, net_arch=self.net_arch,
                     activation_fn=self.activation_fn, encoder_mode=self.encoder_mode, n_critics=self.n_critics,
                     critic_graph_layers=self.critic_graph_layers, encoder_init=self.encoder_init,
-                    residual=self.residual, skip=self.skip, optimizer_class=self.optimizer_class,
+                    residual=self.residual, skip=self.skip, critic_aggregation=self.critic_aggregation,
+                    attention_heads=self.attention_heads, optimizer_class=self.optimizer_class,
                     optimizer_kwargs=self.optimizer_kwargs)
         return data
 

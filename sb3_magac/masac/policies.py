@@ -51,8 +51,10 @@ class ConcatCritic(nn.Module):
         self.q_nets = nn.ModuleList(mlp(features_dim + n_agents * action_dim, net_arch, 1, activation_fn)
                                     for _ in range(n_critics))
 
-    def forward(self, s: th.Tensor, a: th.Tensor) -> th.Tensor:
-        x = th.cat([s, own_first(a)], dim=-1)
+    def forward(self, s: th.Tensor, a: th.Tensor, detach_others: bool = False) -> th.Tensor:
+        """With ``detach_others`` row i reads the others' actions detached (gradient to ``a_i`` only)."""
+        others = own_first(a.detach() if detach_others else a)[..., a.shape[-1]:]  # [a_{i+1}, ..., a_{i-1}]
+        x = th.cat([s, a, others], dim=-1)
         return th.stack([q(x).squeeze(-1) for q in self.q_nets])
 
 
