@@ -51,6 +51,10 @@ def main() -> None:
         "MAGAC-DD, H=32": {"dual_critic": True, "policy_kwargs": {"hidden_dim": 32, "net_arch": [32, 32]}},
         "MAGAC, H=64, K=0 (the fast setting)": {"policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64],
                                                                   "n_graph_layers": 0}},
+        "MAGAC, zoo cover-3 entry (H=128, attention critic x2, separate actor encoder), batch 256": {
+            "batch_size": 256, "policy_kwargs": {"hidden_dim": 128, "net_arch": [128, 128], "n_graph_layers": 0,
+                                                 "encoder_mode": "separate", "critic_aggregation": "attention",
+                                                 "critic_graph_layers": 2}},
     }
     for name, kwargs in rows.items():
         model = MAGAC("GraphPolicy", env, learning_starts=500, seed=0, **kwargs)
