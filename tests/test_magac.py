@@ -100,14 +100,19 @@ def test_permutation_equivariance(extra: dict) -> None:
     assert np.abs(act[0] - act[1]).max() > 1e-4  # the agents really act differently
 
 
-def test_size_independent_parameters_and_transfer(tmp_path) -> None:
-    counts = [sum(p.numel() for p in small_model(f"cover-{n}", env_kwargs=PO).policy.parameters()) for n in (3, 10)]
+@pytest.mark.parametrize("extra", [{}, {"critic_aggregation": "attention", "critic_graph_layers": 2,
+                                        "encoder_mode": "separate"}])
+def test_size_independent_parameters_and_transfer(tmp_path, extra: dict) -> None:
+    kw = {"policy_kwargs": {**SMALL, **extra}, "env_kwargs": PO}
+    counts = [sum(p.numel() for p in small_model(f"cover-{n}", **copy.deepcopy(kw)).policy.parameters())
+              for n in (3, 10)]
     assert counts[0] == counts[1]
-    model = small_model("cover-3", env_kwargs=PO)
+    model = small_model("cover-3", **copy.deepcopy(kw))
     model.learn(300)
     model.save(tmp_path / "c3.zip")
     loaded = MAGAC.load(tmp_path / "c3.zip", env=make_vec_env("cover-6", n_envs=2, seed=1, **PO))
     assert loaded.num_agents == 6 and loaded.replay_buffer.n_agents == 6
+    assert loaded.policy.critic_aggregation == extra.get("critic_aggregation")  # the zip keeps the options
     obs6 = loaded.env.reset()
     a6, _ = loaded.predict(obs6, deterministic=True)
     assert a6.shape == (12, 5)
