@@ -33,8 +33,8 @@ from .experiment import (
 )
 from .hyperparams import ZooError, algo_class, parse_overrides
 
-# the fastest-learning cover-3 setting measured (docs/results.md); the same as tests/test_learning.py
-# the demo's settings, on top of the zoo's cover-3 entry (mappings merge key by key): the fast H=64 mean critic
+# the fastest-learning cover-3 setting measured (docs/results.md), as in tests/test_learning.py; applied on top
+# of the zoo's cover-3 entry (mappings merge key by key), so the critic keys pin the fast H=64 mean critic
 DEMO_PARAMS = {"gamma": 0.95, "global_reward": "reward", "n_envs": 1,
                "policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64], "n_graph_layers": 0, "encoder_mode": "critic",
                                  "critic_aggregation": "mean", "critic_graph_layers": 1}}

@@ -14,8 +14,8 @@ from collections.abc import Sequence
 import torch as th
 from torch import nn
 
-AGGREGATIONS = ("mean", "sum", "max", "attention")
-FIXED_AGGREGATIONS = AGGREGATIONS[:3]
+FIXED_AGGREGATIONS = ("mean", "sum", "max")  # aggregate_others: no weights, O(N)
+AGGREGATIONS = (*FIXED_AGGREGATIONS, "attention")
 
 
 def aggregate_others(messages: th.Tensor, how: str = "mean") -> th.Tensor:

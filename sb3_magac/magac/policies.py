@@ -81,9 +81,9 @@ class GlobalCritic(nn.Module):
         self.nets = nn.ModuleList(
             nn.ModuleDict({
                 "embed": mlp(features_dim + action_dim, [width], None, activation_fn),
-                "graph": nn.Sequential(*(GraphLayer(width, width, activation_fn, aggregation,
-                                                    attention_heads=attention_heads)
-                                         for _ in range(n_layers))),
+                "graph": nn.ModuleList(GraphLayer(width, width, activation_fn, aggregation,
+                                                  attention_heads=attention_heads)
+                                       for _ in range(n_layers)),
                 "head": mlp(width, net_arch[1:], 1, activation_fn),
             })
             for _ in range(n_critics)
