@@ -307,7 +307,8 @@ def write_transfer(spec: BenchmarkSpec) -> tuple[Path, Path]:
 def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
               worker_argv: list[str] | None = None, report_only: bool = False) -> dict[str, Any]:
     """Queue the grid (unless ``worker_only``), work on it with ``workers`` processes, write the tables
-    (``report_only``: just the tables, from the runs finished so far)."""
+    (``report_only``: just the tables, from the runs finished so far). ``workers=0`` only queues the grid,
+    for workers started elsewhere (``--worker``, on any machine that reaches the storage)."""
     for algo in spec.algos:
         algo_class(algo)
     storage = spec.storage or default_storage(spec.log_folder)
@@ -321,7 +322,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     added = 0 if worker_only else enqueue(study, spec)
     children = [subprocess.Popen(worker_argv) for _ in range(workers - 1)] if worker_argv else []
     try:
-        ran, failed = work(spec, study)
+        ran, failed = work(spec, study) if workers > 0 else (0, 0)
     finally:
         for child in children:
             child.wait()

@@ -397,7 +397,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--storage", help="optuna storage URL (default: sqlite in the logs folder)")
     bench.add_argument("--study-name", default="benchmark")
     bench.add_argument("--heartbeat", type=int, default=30, help="seconds; dead workers' runs return after 4")
-    bench.add_argument("--workers", type=int, default=1, help="worker processes on this machine")
+    bench.add_argument("--workers", type=int, default=1,
+                       help="worker processes on this machine; 0: only queue the grid (for --worker processes)")
     bench.add_argument("--worker", action="store_true", help="only work on the queue (another machine)")
     bench.add_argument("--report", action="store_true", help="only write the tables from the finished runs")
     bench.add_argument("--transfer", action="store_true",

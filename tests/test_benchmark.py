@@ -54,10 +54,18 @@ def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
     assert len(_trials(tmp_path)) == len(trials)
     assert {p: p.stat().st_mtime for p in before} == before  # nothing trained again
 
-    more = bench(tmp_path, "--algos", *ALGOS, "sac", "--budget", "12")  # the grid grows: only the new runs
+    grown = ["--algos", *ALGOS, "sac", "--budget", "12"]  # the grid grows: only the new runs
+    queued = bench(tmp_path, *grown, "--workers", "0")  # queue only, for workers elsewhere
+    assert queued.returncode == 0, queued.stderr
+    assert "2 runs queued now, 0 run by this worker" in queued.stdout
+    assert not list((tmp_path / "bm").glob("sac/*/results.json"))
+    more = bench(tmp_path, *grown, "--worker")
     assert more.returncode == 0, more.stderr
-    assert "2 runs queued now, 2 run by this worker" in more.stdout and "failed" not in more.stdout
+    assert "0 runs queued now, 2 run by this worker" in more.stdout and "failed" not in more.stdout
     assert {p: p.stat().st_mtime for p in before} == before
+    assert len(list((tmp_path / "bm").glob("sac/cover-3_*/results.json"))) == 2
+    report = bench(tmp_path, *grown, "--report")
+    assert report.returncode == 0, report.stderr
     assert "| cover-3 | sac |" in (tmp_path / "bm" / "benchmark.md").read_text()
 
 
