@@ -149,6 +149,16 @@ def test_every_zoo_entry_builds(algo: str) -> None:
             env.close()
 
 
+def test_magac_dd_entries_are_magacs_plus_the_dual_critic() -> None:
+    """MAGAC-DD is the paper's ablation: on every env id its entry is MAGAC's with the dual critic on."""
+    magac, dd = load_zoo("magac"), load_zoo("magac-dd")
+    assert set(magac) == set(dd)
+    for env_id in magac:
+        a, b = hyperparams_for("magac", env_id)[0], hyperparams_for("magac-dd", env_id)[0]
+        assert b.pop("dual_critic") is True and 0 < b.pop("decay") < 1, env_id
+        assert a == b, env_id
+
+
 @pytest.mark.parametrize(("args", "message"), [
     (["train", "--algo", "nope"], "unknown algo 'nope'; use one of"),
     (["train", "--env", "cover"], "unknown env id 'cover'"),

@@ -21,9 +21,20 @@ default: &table1
   learning_starts: 1000
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 3}
 
-# the paper's Table 1 at the paper's budget (not tuned here)
+# MAGAC's tuned cover-3 entry (zoo/magac.yml, the attention critic) with the dual critic: the ablation
+# is then the dual critic alone. The paper's Table 1 here (K=3, gamma 0.99; the previous entry) does not
+# learn on this machine: fifth budget -110.59 (seed 0, docs/benchmark/magac-dd-cover-3_1.json), full
+# budget stopped at 25k env steps at -116.8 (docs/results.md, session 5).
 cover-3:
   <<: *table1
+  learning_rate: 0.00097
+  batch_size: 256
+  gamma: 0.9
+  tau: 0.01
+  ent_coef: 0.01
+  global_reward: reward
+  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
+                  critic_aggregation: attention, critic_graph_layers: 2}
 
 # the paper's Table 1 at the paper's budget (not tuned here)
 cover-10:
@@ -39,9 +50,18 @@ formation-10:
   <<: *table1
   n_timesteps: 1250000
 
-# the paper's Table 1 at the paper's budget (not tuned here)
+# MAGAC's tuned tag-3v1 entry (zoo/magac.yml) with the dual critic. The paper's Table 1 here (the
+# previous entry) did not learn: fifth budget 9.87 (seed 0), full budget 16.5 on 20 episodes at 87.5k
+# env steps when it was stopped (random 13.5; docs/results.md, session 5).
 tag-3v1:
   <<: *table1
+  learning_rate: 0.00061
+  batch_size: 128
+  gamma: 0.95
+  tau: 0.02
+  ent_coef: 0.02
+  global_reward: team
+  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0}
 
 # the paper's Table 1 at the paper's budget (not tuned here); 6 learning predators
 tag-6v2:
