@@ -5,12 +5,14 @@ A run lives in ``<log_folder>/<algo>/<env_id>_<exp_id>/``::
 
     <env_id>.zip            the final model (also written on Ctrl-C)
     best_model.zip          the best periodic evaluation so far
-    rl_model_<T>_steps.zip  checkpoints every ``save_freq`` agent-steps (``replay_buffer_<T>_steps.pkl``)
+    rl_model_<T>_steps.zip  checkpoints every ``save_freq`` agent-steps (``replay_buffer_<T>_steps.pkl``,
+                            ``rl_model_<T>_steps.time.json``: the training seconds up to it)
     evaluations.npz         timesteps, env_steps, results (n_evals, n_episodes), ep_lengths (as SB3's)
     monitor.csv             every training episode: score r, length l, seconds t, env_steps
     config.yml              the zoo entry actually used (the YAML entry plus overrides)
     args.yml, command.txt   the parsed arguments and the command line
-    results.json            the final score (whole episodes, 95% CI), budget and wall time
+    results.json            the final score (whole episodes, 95% CI), budget and wall time (a resumed
+                            run's counts its earlier segments, up to the checkpoint it resumed from)
     tensorboard_1/          tensorboard events (when tensorboard is installed)
 
 Every zip and pickle is written to a temporary name and renamed, so an interrupted run never leaves a
@@ -178,6 +180,19 @@ def replay_buffer_beside(zip_path: Path) -> Path:
     return Path(zip_path).with_name(name)
 
 
+def wall_time_beside(zip_path: Path) -> Path:
+    """``<zip>.time.json``: the training seconds, over every resumed segment, that a checkpoint holds."""
+    return Path(zip_path).with_suffix(".time.json")
+
+
+def checkpoint_wall_time(zip_path: Path | None) -> float:
+    """The training seconds behind a checkpoint (0 for none, or for a zip saved without the record)."""
+    record = wall_time_beside(zip_path) if zip_path is not None else None
+    if record is None or not record.exists():
+        return 0.0
+    return float(json.loads(record.read_text())["wall_time_s"])
+
+
 def load_model(algo: str, path: Path, env: Any = None, device: str = "auto", **kwargs: Any) -> BaseAlgorithm:
     """``<Algo>.load`` with a one-line error for a file that is missing, not a zip, or truncated."""
     import zipfile
@@ -272,22 +287,32 @@ class EvalScoreCallback(BaseCallback):
 
 
 class CheckpointCallback(BaseCallback):
-    """``rl_model_<T>_steps.zip`` every ``save_freq`` agent-steps, written atomically (SB3's writes in place)."""
+    """``rl_model_<T>_steps.zip`` every ``save_freq`` agent-steps, written atomically (SB3's writes in place),
+    with ``rl_model_<T>_steps.time.json``: the training seconds up to it, ``wall_offset`` (the seconds
+    behind the checkpoint this run resumed from) included."""
 
     def __init__(self, save_freq: int, run_dir: Path, save_replay_buffer: bool = False,
-                 keep: int | None = None) -> None:
+                 keep: int | None = None, wall_offset: float = 0.0) -> None:
         super().__init__()
         self.run_dir, self.save_replay_buffer, self.keep = Path(run_dir), save_replay_buffer, keep
         self.every = Every(int(save_freq))
+        self.wall_offset, self.t0 = wall_offset, time.time()
+
+    def _on_training_start(self) -> None:
+        self.t0 = time.time()
 
     def _on_step(self) -> bool:
         if self.every(self.num_timesteps):
             path = atomic_save(self.model, self.run_dir / f"rl_model_{self.num_timesteps}_steps.zip")
             if self.save_replay_buffer:
                 atomic_save_replay_buffer(self.model, replay_buffer_beside(path))
+            elapsed = round(self.wall_offset + time.time() - self.t0, 1)
+            record = json.dumps({"wall_time_s": elapsed}) + "\n"
+            atomic_write(wall_time_beside(path), lambda p: p.write_text(record))
             if self.keep:  # drop older ones only after the new one is complete
                 for _, old in checkpoints(self.run_dir)[:-self.keep]:
                     replay_buffer_beside(old).unlink(missing_ok=True)
+                    wall_time_beside(old).unlink(missing_ok=True)
                     old.unlink(missing_ok=True)
         return True
 
@@ -448,8 +473,10 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
                                 **config.get("env_kwargs", {}))
         callbacks.append(EvalScoreCallback(eval_env, spec.eval_freq, spec.eval_episodes, run_dir, on_eval,
                                            verbose=spec.verbose))
+    wall_before = checkpoint_wall_time(spec.trained_agent)  # resumed: the seconds its earlier segments took
     if spec.save_freq > 0:
-        callbacks.append(CheckpointCallback(spec.save_freq, run_dir, spec.save_replay_buffer, spec.keep_checkpoints))
+        callbacks.append(CheckpointCallback(spec.save_freq, run_dir, spec.save_replay_buffer, spec.keep_checkpoints,
+                                            wall_before))
     final = run_dir / f"{spec.env_id}.zip"
     n_timesteps = int(config.get("n_timesteps", 100_000))
     copies = int(config.get("n_envs", 1))
@@ -469,7 +496,7 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
             atomic_save_replay_buffer(model, run_dir / "replay_buffer.pkl")
         if eval_env is not None:
             eval_env.close()
-    wall = time.time() - t0
+    wall = wall_before + time.time() - t0
     result: dict[str, Any] = {"algo": spec.algo, "env_id": spec.env_id, "seed": spec.seed, "model": str(final),
                               "timesteps": int(model.num_timesteps),
                               "env_steps": int(env_steps_of(model.num_timesteps, n_agents)),

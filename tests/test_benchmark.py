@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sb3_magac.experiment import checkpoint_wall_time
+
 SCRIPT = Path(sys.executable).with_name("sb3-magac")
 ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONUNBUFFERED": "1"}
 
@@ -85,11 +87,17 @@ def test_a_killed_worker_is_resumed_from_its_checkpoint(tmp_path: Path) -> None:
     ckpt = sorted(run.glob("rl_model_*_steps.zip"))
     assert ckpt and not (run / "results.json").exists()
     killed_at = int(ckpt[-1].name.split("_")[2])
+    assert checkpoint_wall_time(ckpt[-1]) > 0  # the killed segment's training time, up to its checkpoint
+    record = ckpt[-1].with_suffix(".time.json")
+    record.write_text(json.dumps({"wall_time_s": 1e4}))  # a long first segment, to see it counted
     evals_before = np.load(run / "evaluations.npz")["timesteps"].tolist()
 
+    t0 = time.time()
     res = subprocess.run([str(SCRIPT), *args], cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=600)
+    resumed_for = time.time() - t0
     assert res.returncode == 0, res.stderr
     info = json.loads((run / "results.json").read_text())
+    assert 1e4 < info["wall_time_s"] < 1e4 + resumed_for  # the wall time counts both segments
     assert info["timesteps"] == 40 * 25 * 3  # the whole budget, not the budget again after the checkpoint
     timesteps = np.load(run / "evaluations.npz")["timesteps"].tolist()
     assert timesteps[:len(evals_before)] == evals_before and timesteps[-1] == 40 * 25 * 3
