@@ -43,7 +43,8 @@ def trained(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_train_writes_rl_zoo_layout(trained: Path) -> None:
     run = trained / "logs" / "magac" / "cover-3_1"
     for name in ("cover-3.zip", "best_model.zip", "rl_model_1500_steps.zip", "rl_model_3000_steps.zip",
-                 "evaluations.npz", "monitor.csv", "config.yml", "args.yml", "command.txt", "results.json"):
+                 "rl_model_1500_steps.time.json", "rl_model_3000_steps.time.json", "evaluations.npz",
+                 "monitor.csv", "config.yml", "args.yml", "command.txt", "results.json"):
         assert (run / name).is_file(), name
     assert list(run.glob("tensorboard_1/events.out.tfevents.*")), "no tensorboard events"
     assert not list(run.glob(".*tmp*")), "a temporary file was left behind"
