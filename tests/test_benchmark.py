@@ -140,3 +140,13 @@ def test_confidence_interval_over_few_seeds_uses_students_t() -> None:
     many = np.random.default_rng(0).normal(size=1000)
     assert abs(confidence_interval(many) - 1.96 * many.std(ddof=1) / np.sqrt(1000)) < 1e-9
     assert np.isnan(confidence_interval(np.array([1.0])))
+
+
+def test_checkpoint_time_record_missing_or_corrupt_counts_as_zero(tmp_path: Path) -> None:
+    zip_path = tmp_path / "rl_model_100_steps.zip"
+    assert checkpoint_wall_time(None) == checkpoint_wall_time(zip_path) == 0.0
+    record = tmp_path / "rl_model_100_steps.time.json"
+    record.write_text('{"wall_time_s": 12.5}')
+    assert checkpoint_wall_time(zip_path) == 12.5
+    record.write_text('{"wall_time')  # a torn write: the resume goes on, counting nothing before it
+    assert checkpoint_wall_time(zip_path) == 0.0
