@@ -56,6 +56,7 @@ class BenchmarkSpec:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     device: str = "auto"
     transfer: bool = False  # fixed-size observations per family (FIXED_OBS), for the transfer table
+    max_runs: int | None = None  # a worker stops after this many runs (None: when the queue is empty)
 
 
 # --transfer: observations of one size for every N, so one model runs at any N (formation's already are)
@@ -163,8 +164,8 @@ def enqueue(study: Any, spec: BenchmarkSpec) -> int:
 
 
 def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
-    """Pop and run queued grid points until none is waiting or running; how many this worker ran, and how
-    many of those failed.
+    """Pop and run queued grid points until none is waiting or running (or ``spec.max_runs`` are done); how
+    many this worker ran, and how many of those failed.
 
     The run is the trial's ``run`` user attribute, whatever grid queued it: a worker helps with every run
     of its study (one study = one budget; another budget needs another ``--study-name``). Adding algorithms,
@@ -190,7 +191,7 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
 
     states = optuna.trial.TrialState
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    while True:
+    while spec.max_runs is None or ran < spec.max_runs:
         with heartbeat_api():
             optuna.storages.fail_stale_trials(study)  # re-queues the runs of dead workers (heartbeat)
         waiting = study.get_trials(deepcopy=False, states=(states.WAITING,))
@@ -201,6 +202,7 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
         if not study.get_trials(deepcopy=False, states=(states.RUNNING,)):
             return ran, failed
         time.sleep(poll)  # others are running: wait, in case one dies and its run comes back
+    return ran, failed  # --max-runs reached: stop between runs, never inside one
 
 
 def results(spec: BenchmarkSpec) -> dict[str, dict[str, list[dict[str, Any]]]]:

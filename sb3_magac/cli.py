@@ -237,6 +237,13 @@ def _budget(text: str) -> int:
     raise argparse.ArgumentTypeError(f"--budget must be 'paper' or a number of episodes, got {text!r}")
 
 
+def _positive(text: str) -> int:
+    """A whole number of at least 1."""
+    if text.isdigit() and int(text) > 0:
+        return int(text)
+    raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+
+
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """The grid of algorithms x env ids x seeds, from a shared queue; then Table 2 and the figures."""
     from .benchmark import BenchmarkSpec, benchmark, transfer_spec
@@ -247,7 +254,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
                          episodes=args.budget, log_folder=Path(args.log_folder), eval_episodes=args.eval_episodes,
                          curve_evals=args.curve_evals, curve_episodes=args.curve_episodes,
                          checkpoints=args.checkpoints, storage=args.storage, study_name=args.study_name,
-                         heartbeat=args.heartbeat,
+                         heartbeat=args.heartbeat, max_runs=args.max_runs,
                          env_kwargs=parse_overrides(args.env_kwargs, "--env-kwargs"), device=args.device)
     if args.transfer:
         spec = transfer_spec(spec, args.envs)
@@ -400,6 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--workers", type=int, default=1,
                        help="worker processes on this machine; 0: only queue the grid (for --worker processes)")
     bench.add_argument("--worker", action="store_true", help="only work on the queue (another machine)")
+    bench.add_argument("--max-runs", type=_positive, help="each worker stops after this many runs (between runs)")
     bench.add_argument("--report", action="store_true", help="only write the tables from the finished runs")
     bench.add_argument("--transfer", action="store_true",
                        help="MAGAC on cover/formation-{3,5,10} with fixed-size observations; the N=3 models "
