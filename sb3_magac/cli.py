@@ -226,22 +226,23 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive(text: str) -> int:
+    """A whole number of at least 1."""
+    if text.isdigit() and int(text) > 0:
+        return int(text)
+    raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+
+
 def _budget(text: str) -> int:
     """``paper`` (5000 episodes) or a number of episodes."""
     from .benchmark import PAPER_EPISODES
 
     if text == "paper":
         return PAPER_EPISODES
-    if text.isdigit() and int(text) > 0:
-        return int(text)
-    raise argparse.ArgumentTypeError(f"--budget must be 'paper' or a number of episodes, got {text!r}")
-
-
-def _positive(text: str) -> int:
-    """A whole number of at least 1."""
-    if text.isdigit() and int(text) > 0:
-        return int(text)
-    raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    try:
+        return _positive(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"--budget must be 'paper' or a number of episodes, got {text!r}") from None
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:

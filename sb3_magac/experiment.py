@@ -188,12 +188,11 @@ def wall_time_beside(zip_path: Path) -> Path:
 def checkpoint_wall_time(zip_path: Path | None) -> float:
     """The training seconds behind a checkpoint (0 for none, or for a zip saved without a readable record:
     a timing record never stops a resume)."""
-    record = wall_time_beside(zip_path) if zip_path is not None else None
-    if record is None or not record.exists():
+    if zip_path is None:
         return 0.0
     try:
-        return float(json.loads(record.read_text())["wall_time_s"])
-    except (ValueError, KeyError, TypeError):
+        return float(json.loads(wall_time_beside(zip_path).read_text())["wall_time_s"])
+    except (OSError, ValueError, KeyError, TypeError):
         return 0.0
 
 
