@@ -310,7 +310,8 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
               worker_argv: list[str] | None = None, report_only: bool = False) -> dict[str, Any]:
     """Queue the grid (unless ``worker_only``), work on it with ``workers`` processes, write the tables
     (``report_only``: just the tables, from the runs finished so far). ``workers=0`` only queues the grid,
-    for workers started elsewhere (``--worker``, on any machine that reaches the storage)."""
+    for workers started elsewhere (``--worker``, on any machine that reaches the storage), and writes no
+    table (a table of the new grid would replace the one of a wider grid in the same folder)."""
     for algo in spec.algos:
         algo_class(algo)
     storage = spec.storage or default_storage(spec.log_folder)
@@ -330,7 +331,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
             child.wait()
     out = {"storage": storage, "added": added, "ran": ran, "failed": failed,
            "failed_workers": sum(c.returncode != 0 for c in children)}
-    if not worker_only:
+    if not worker_only and workers > 0:  # queue-only leaves the tables of the runs so far as they are
         out["table"], out["csv"], out["figures"] = write_tables(spec)
         if spec.transfer:
             out["transfer"], out["transfer_csv"] = write_transfer(spec)

@@ -57,9 +57,11 @@ def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
     assert {p: p.stat().st_mtime for p in before} == before  # nothing trained again
 
     grown = ["--algos", *ALGOS, "sac", "--budget", "12"]  # the grid grows: only the new runs
+    table_time = (tmp_path / "bm" / "benchmark.md").stat().st_mtime
     queued = bench(tmp_path, *grown, "--workers", "0")  # queue only, for workers elsewhere
     assert queued.returncode == 0, queued.stderr
-    assert "2 runs queued now, 0 run by this worker" in queued.stdout
+    assert "2 runs queued now, 0 run by this worker" in queued.stdout and "table:" not in queued.stdout
+    assert (tmp_path / "bm" / "benchmark.md").stat().st_mtime == table_time  # the table is left alone
     assert not list((tmp_path / "bm").glob("sac/*/results.json"))
     one = bench(tmp_path, *grown, "--worker", "--max-runs", "1")  # stops after one run, between runs
     assert one.returncode == 0, one.stderr
