@@ -205,23 +205,41 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
     return ran, failed  # --max-runs reached: stop between runs, never inside one
 
 
+def finished_runs(spec: BenchmarkSpec, env_id: str, algo: str) -> list[tuple[Path, dict[str, Any]]]:
+    """The grid's finished runs of one cell, seeds in the grid's order: (run folder, its results)."""
+    return [(path, info) for seed in spec.seeds
+            if (info := finished(path := run_dir(spec, algo, env_id, seed))) is not None]
+
+
 def results(spec: BenchmarkSpec) -> dict[str, dict[str, list[dict[str, Any]]]]:
     """Finished runs of the grid, per env and algorithm (one per run key, read from the run folders)."""
     out: dict[str, dict[str, list[dict[str, Any]]]] = {}
     for env_id in spec.envs:
         for algo in spec.algos:
-            for seed in spec.seeds:
-                info = finished(run_dir(spec, algo, env_id, seed))
-                if info is not None:
-                    out.setdefault(env_id, {}).setdefault(algo, []).append(info)
+            if runs := finished_runs(spec, env_id, algo):
+                out.setdefault(env_id, {})[algo] = [info for _, info in runs]
+    return out
+
+
+def curves(spec: BenchmarkSpec) -> dict[str, dict[str, list[Any]]]:
+    """The figures' runs, per env and algorithm: exactly the table's (finished, of the grid's seeds), so a
+    run still training or a seed outside the grid in the same folder changes neither."""
+    from .plotting import load_run
+
+    out: dict[str, dict[str, list[Any]]] = {}
+    for env_id in spec.envs:
+        for algo in spec.algos:
+            if runs := [run for path, _ in finished_runs(spec, env_id, algo) if (run := load_run(path))]:
+                out.setdefault(env_id, {})[algo] = runs
     return out
 
 
 def write_tables(spec: BenchmarkSpec) -> tuple[Path, Path, list[Path]]:
-    """Table 2 (markdown and CSV) and one learning-curve figure per env id."""
+    """Table 2 (markdown and CSV) and one learning-curve figure per env id. A row of one seed gives the CI
+    over its episodes instead, marked "(episodes)" (CSV: ``ci_over``)."""
     import csv
 
-    from .plotting import collect, plot_curves
+    from .plotting import plot_curves
 
     found = results(spec)
     rows = []
@@ -230,12 +248,14 @@ def write_tables(spec: BenchmarkSpec) -> tuple[Path, Path, list[Path]]:
             mean, ci = _over_seeds([(float(i["score"]), float(i.get("score_ci", float("nan")))) for i in infos])
             rows.append({"env_id": env_id, "algo": algo, "score": mean, "ci95": ci, "seeds": len(infos),
                          "episodes_per_seed": min(int(i["n_episodes"]) for i in infos),
+                         "ci_over": "seeds" if len(infos) > 1 else "episodes",
                          "env_steps": int(infos[0]["env_steps"]),
                          "wall_time_s": round(float(np.mean([i["wall_time_s"] for i in infos])), 1)})
     folder = Path(spec.log_folder)
     folder.mkdir(parents=True, exist_ok=True)
     md, csv_path = folder / "benchmark.md", folder / "benchmark.csv"
-    fields = ["env_id", "algo", "score", "ci95", "seeds", "episodes_per_seed", "env_steps", "wall_time_s"]
+    fields = ["env_id", "algo", "score", "ci95", "seeds", "episodes_per_seed", "env_steps", "wall_time_s",
+              "ci_over"]
     with csv_path.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=fields)
         writer.writeheader()
@@ -244,12 +264,12 @@ def write_tables(spec: BenchmarkSpec) -> tuple[Path, Path, list[Path]]:
              "|---|---|---:|---:|---:|---:|---:|---:|"]
     for env_id in spec.envs:
         for r in sorted((r for r in rows if r["env_id"] == env_id), key=lambda r: -r["score"]):
-            lines.append(f"| {env_id} | {r['algo']} | {r['score']:.2f} | ± {r['ci95']:.2f} | {r['seeds']} | "
+            over = "" if r["ci_over"] == "seeds" else " (episodes)"  # one seed: no CI over seeds to give
+            lines.append(f"| {env_id} | {r['algo']} | {r['score']:.2f} | ± {r['ci95']:.2f}{over} | {r['seeds']} | "
                          f"{r['episodes_per_seed']} | {r['env_steps']} | {r['wall_time_s']:.0f} |")
     md.write_text("\n".join(lines) + "\n")
     pngs = []
-    for env_id in found:
-        per_algo = collect(folder, env_id, [a for a in spec.algos if a in found[env_id]])
+    for env_id, per_algo in curves(spec).items():
         pngs.append(plot_curves(per_algo, env_id, folder / f"{env_id}_curves.png"))
     return md, csv_path, pngs
 

@@ -44,9 +44,10 @@ def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
             info = json.loads((tmp_path / "bm" / algo / f"cover-3_{seed + 1}" / "results.json").read_text())
             assert info["env_steps"] == 12 * 25 and info["n_episodes"] == 10 and info["seed"] == seed
     table = (tmp_path / "bm" / "benchmark.md").read_text()
-    assert all(f"| cover-3 | {a} |" in table for a in ALGOS)
+    assert all(f"| cover-3 | {a} |" in table for a in ALGOS) and "(episodes)" not in table  # 2 seeds: CI over seeds
     csv_rows = (tmp_path / "bm" / "benchmark.csv").read_text().splitlines()
     assert csv_rows[0].startswith("env_id,algo,score,ci95,seeds") and len(csv_rows) == 1 + len(ALGOS)
+    assert all(row.endswith(",seeds") for row in csv_rows[1:])
     assert (tmp_path / "bm" / "cover-3_curves.png").read_bytes()[:4] == b"\x89PNG"
 
     before = {p: p.stat().st_mtime for p in (tmp_path / "bm").glob("*/cover-3_*/results.json")}
@@ -111,7 +112,8 @@ def test_a_killed_worker_is_resumed_from_its_checkpoint(tmp_path: Path) -> None:
     trials = _trials(tmp_path)
     states = sorted(t.state.name for t in trials if "run" in t.user_attrs)
     assert states == ["COMPLETE", "FAIL"]  # the dead worker's trial failed, its retry completed: one result
-    assert "| cover-3 | magac |" in (tmp_path / "bm" / "benchmark.md").read_text()
+    row = next(r for r in (tmp_path / "bm" / "benchmark.md").read_text().splitlines() if "| cover-3 | magac |" in r)
+    assert f"± {info['score_ci']:.2f} (episodes) | 1 |" in row  # one seed: its episodes' CI, said so
 
 
 def test_transfer_runs_the_cover3_model_untouched_at_other_n(tmp_path: Path) -> None:
@@ -156,3 +158,29 @@ def test_checkpoint_time_record_missing_or_corrupt_counts_as_zero(tmp_path: Path
     assert checkpoint_wall_time(zip_path) == 12.5
     record.write_text('{"wall_time')  # a torn write: the resume goes on, counting nothing before it
     assert checkpoint_wall_time(zip_path) == 0.0
+
+
+def test_the_figures_use_the_tables_runs_only(tmp_path: Path) -> None:
+    from sb3_magac.benchmark import BenchmarkSpec, curves, run_dir, write_tables
+
+    spec = BenchmarkSpec(algos=("magac", "maac"), envs=("cover-3",), seeds=(0, 1), log_folder=tmp_path)
+
+    def fake(algo: str, seed: int, done: bool) -> None:
+        path = run_dir(spec, algo, "cover-3", seed)
+        path.mkdir(parents=True)
+        np.savez(path / "evaluations.npz", env_steps=np.array([100.0, 200.0]), timesteps=np.array([300, 600]),
+                 results=np.array([[-100.0 - seed], [-90.0 - seed]]))
+        if done:
+            (path / "results.json").write_text(json.dumps({"score": -80.0 - seed, "score_ci": 1.0,
+                                                           "n_episodes": 10, "env_steps": 200, "wall_time_s": 1.0}))
+
+    fake("magac", 0, True)
+    fake("magac", 1, False)  # still training: in neither the table nor the figure
+    fake("magac", 7, True)  # a seed outside the grid, in the same folder
+    fake("maac", 1, True)
+    runs = curves(spec)["cover-3"]
+    assert sorted(runs) == ["maac", "magac"]
+    assert [r.path.name for r in runs["magac"]] == ["cover-3_1"] and [r.final for r in runs["maac"]] == [-81.0]
+    md, _, pngs = write_tables(spec)
+    assert "| cover-3 | magac | -80.00 | ± 1.00 (episodes) | 1 |" in md.read_text()
+    assert [p.name for p in pngs] == ["cover-3_curves.png"] and pngs[0].read_bytes()[:4] == b"\x89PNG"
