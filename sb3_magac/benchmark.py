@@ -205,33 +205,27 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
     return ran, failed  # --max-runs reached: stop between runs, never inside one
 
 
-def finished_runs(spec: BenchmarkSpec, env_id: str, algo: str) -> list[tuple[Path, dict[str, Any]]]:
-    """The grid's finished runs of one cell, seeds in the grid's order: (run folder, its results)."""
-    return [(path, info) for seed in spec.seeds
-            if (info := finished(path := run_dir(spec, algo, env_id, seed))) is not None]
-
-
-def results(spec: BenchmarkSpec) -> dict[str, dict[str, list[dict[str, Any]]]]:
-    """Finished runs of the grid, per env and algorithm (one per run key, read from the run folders)."""
-    out: dict[str, dict[str, list[dict[str, Any]]]] = {}
+def results(spec: BenchmarkSpec) -> dict[str, dict[str, list[tuple[Path, dict[str, Any]]]]]:
+    """Finished runs of the grid, per env and algorithm, seeds in the grid's order: (run folder, results)."""
+    out: dict[str, dict[str, list[tuple[Path, dict[str, Any]]]]] = {}
     for env_id in spec.envs:
         for algo in spec.algos:
-            if runs := finished_runs(spec, env_id, algo):
-                out.setdefault(env_id, {})[algo] = [info for _, info in runs]
-    return out
-
-
-def curves(spec: BenchmarkSpec) -> dict[str, dict[str, list[Any]]]:
-    """The figures' runs, per env and algorithm: exactly the table's (finished, of the grid's seeds), so a
-    run still training or a seed outside the grid in the same folder changes neither."""
-    from .plotting import load_run
-
-    out: dict[str, dict[str, list[Any]]] = {}
-    for env_id in spec.envs:
-        for algo in spec.algos:
-            if runs := [run for path, _ in finished_runs(spec, env_id, algo) if (run := load_run(path))]:
+            runs = [(path, info) for seed in spec.seeds
+                    if (info := finished(path := run_dir(spec, algo, env_id, seed))) is not None]
+            if runs:
                 out.setdefault(env_id, {})[algo] = runs
     return out
+
+
+def curves(spec: BenchmarkSpec, found: dict[str, dict[str, list[tuple[Path, Any]]]] | None = None
+           ) -> dict[str, dict[str, list[Any]]]:
+    """The figures' runs, per env and algorithm: exactly the table's (``found``, default ``results(spec)``:
+    finished, of the grid's seeds), so a run still training or a seed outside the grid changes neither."""
+    from .plotting import load_run
+
+    found = results(spec) if found is None else found
+    return {env_id: {algo: [run for path, _ in runs if (run := load_run(path))] for algo, runs in per_algo.items()}
+            for env_id, per_algo in found.items()}
 
 
 def write_tables(spec: BenchmarkSpec) -> tuple[Path, Path, list[Path]]:
@@ -244,7 +238,8 @@ def write_tables(spec: BenchmarkSpec) -> tuple[Path, Path, list[Path]]:
     found = results(spec)
     rows = []
     for env_id, per_algo in found.items():
-        for algo, infos in per_algo.items():
+        for algo, runs in per_algo.items():
+            infos = [info for _, info in runs]
             mean, ci = _over_seeds([(float(i["score"]), float(i.get("score_ci", float("nan")))) for i in infos])
             rows.append({"env_id": env_id, "algo": algo, "score": mean, "ci95": ci, "seeds": len(infos),
                          "episodes_per_seed": min(int(i["n_episodes"]) for i in infos),
@@ -269,7 +264,7 @@ def write_tables(spec: BenchmarkSpec) -> tuple[Path, Path, list[Path]]:
                          f"{r['episodes_per_seed']} | {r['env_steps']} | {r['wall_time_s']:.0f} |")
     md.write_text("\n".join(lines) + "\n")
     pngs = []
-    for env_id, per_algo in curves(spec).items():
+    for env_id, per_algo in curves(spec, found).items():
         pngs.append(plot_curves(per_algo, env_id, folder / f"{env_id}_curves.png"))
     return md, csv_path, pngs
 
