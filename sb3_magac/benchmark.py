@@ -262,11 +262,36 @@ def write_tables(spec: BenchmarkSpec) -> tuple[Path, Path, list[Path]]:
             over = "" if r["ci_over"] == "seeds" else " (episodes)"  # one seed: no CI over seeds to give
             lines.append(f"| {env_id} | {r['algo']} | {r['score']:.2f} | ± {r['ci95']:.2f}{over} | {r['seeds']} | "
                          f"{r['episodes_per_seed']} | {r['env_steps']} | {r['wall_time_s']:.0f} |")
-    md.write_text("\n".join(lines) + "\n")
+    md.write_text("\n".join(lines + leads(rows, spec.envs)) + "\n")
     pngs = []
     for env_id, per_algo in curves(spec, found).items():
         pngs.append(plot_curves(per_algo, env_id, folder / f"{env_id}_curves.png"))
     return md, csv_path, pngs
+
+
+OURS = ("magac", "magac-dd")
+
+
+def leads(rows: list[dict[str, Any]], envs: Sequence[str]) -> list[str]:
+    """Per env id, the better MAGAC row (MAGAC or MAGAC-DD) against the best baseline, the margin against
+    both rows' 95% CIs: the reading of "best with a margin larger than the CI" (Table 2), in words."""
+    out = []
+    for env_id in envs:
+        ranked = sorted((r for r in rows if r["env_id"] == env_id), key=lambda r: -r["score"])
+        ours, theirs = ([r for r in ranked if (r["algo"] in OURS) == mine] for mine in (True, False))
+        if not ours or not theirs:
+            continue
+        a, b = ours[0], theirs[0]
+        margin = a["score"] - b["score"]
+        over = [margin > r["ci95"] for r in (a, b)]
+        verdict = ("no CI to compare with" if np.isnan([a["ci95"], b["ci95"]]).any()
+                   else "behind" if margin <= 0 else "larger than both CIs" if all(over)
+                   else f"larger than {a['algo']}'s CI only" if over[0]
+                   else f"larger than {b['algo']}'s CI only" if over[1] else "inside both CIs")
+        single = " (a one-seed CI is over episodes, not seeds)" if min(a["seeds"], b["seeds"]) < 2 else ""
+        out.append(f"- {env_id}: {a['algo']} {margin:+.2f} on {b['algo']} (CIs ± {a['ci95']:.2f}, "
+                   f"± {b['ci95']:.2f}): {verdict}{single}")
+    return ["", "MAGAC's best row against the best baseline, per env id:", ""] + out if out else []
 
 
 def _over_seeds(runs: list[tuple[float, float]]) -> tuple[float, float]:

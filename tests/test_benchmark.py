@@ -160,24 +160,47 @@ def test_checkpoint_time_record_missing_or_corrupt_counts_as_zero(tmp_path: Path
     assert checkpoint_wall_time(zip_path) == 0.0
 
 
+def fake_run(path: Path, score: float | None) -> None:
+    """A run folder with a two-point curve; finished (a results.json with ``score``) unless ``score`` is None."""
+    path.mkdir(parents=True)
+    first = -100.0 if score is None else score - 20.0
+    np.savez(path / "evaluations.npz", env_steps=np.array([100.0, 200.0]), timesteps=np.array([300, 600]),
+             results=np.array([[first], [first + 10.0]]))
+    if score is not None:
+        (path / "results.json").write_text(json.dumps({"score": score, "score_ci": 1.0, "n_episodes": 10,
+                                                       "env_steps": 200, "wall_time_s": 1.0}))
+
+
+def test_the_table_says_whether_the_lead_is_larger_than_the_cis(tmp_path: Path) -> None:
+    from sb3_magac.benchmark import BenchmarkSpec, run_dir, write_tables
+
+    spec = BenchmarkSpec(algos=("magac", "magac-dd", "maac", "sac"), envs=("cover-3", "tag-3v1", "formation-3"),
+                         seeds=(0, 1, 2), log_folder=tmp_path)
+    scores = {("cover-3", "magac"): [-55.0, -56.0, -57.0], ("cover-3", "magac-dd"): [-60.0, -61.0, -62.0],
+              ("cover-3", "maac"): [-100.0, -104.0, -108.0], ("cover-3", "sac"): [-120.0, -121.0, -122.0],
+              ("tag-3v1", "magac"): [220.0, 225.0, 230.0], ("tag-3v1", "maac"): [130.0, 175.0, 190.0],
+              ("formation-3", "magac-dd"): [-14.0], ("formation-3", "sac"): [-12.0, -13.0, -11.0]}
+    for (env_id, algo), per_seed in scores.items():
+        for seed, score in enumerate(per_seed):
+            fake_run(run_dir(spec, algo, env_id, seed), score)
+    lines = write_tables(spec)[0].read_text().splitlines()
+    # MAGAC's better row against the best of the others (not MAGAC-DD, not the third row):
+    # cover-3: lead 48, CIs ± 2.48 and ± 9.94; tag-3v1: lead 60, CIs ± 12.42 and ± 77.57 (4.303 sd/sqrt 3)
+    assert "- cover-3: magac +48.00 on maac (CIs ± 2.48, ± 9.94): larger than both CIs" in lines
+    assert "- tag-3v1: magac +60.00 on maac (CIs ± 12.42, ± 77.57): larger than magac's CI only" in lines
+    assert ("- formation-3: magac-dd -2.00 on sac (CIs ± 1.00, ± 2.48): behind (a one-seed CI is over episodes, "
+            "not seeds)") in lines
+
+
 def test_the_figures_use_the_tables_runs_only(tmp_path: Path) -> None:
     from sb3_magac.benchmark import BenchmarkSpec, curves, run_dir, write_tables
 
     spec = BenchmarkSpec(algos=("magac", "maac"), envs=("cover-3",), seeds=(0, 1), log_folder=tmp_path)
 
-    def fake(algo: str, seed: int, done: bool) -> None:
-        path = run_dir(spec, algo, "cover-3", seed)
-        path.mkdir(parents=True)
-        np.savez(path / "evaluations.npz", env_steps=np.array([100.0, 200.0]), timesteps=np.array([300, 600]),
-                 results=np.array([[-100.0 - seed], [-90.0 - seed]]))
-        if done:
-            (path / "results.json").write_text(json.dumps({"score": -80.0 - seed, "score_ci": 1.0,
-                                                           "n_episodes": 10, "env_steps": 200, "wall_time_s": 1.0}))
-
-    fake("magac", 0, True)
-    fake("magac", 1, False)  # still training: in neither the table nor the figure
-    fake("magac", 7, True)  # a seed outside the grid, in the same folder
-    fake("maac", 1, True)
+    fake_run(run_dir(spec, "magac", "cover-3", 0), -80.0)
+    fake_run(run_dir(spec, "magac", "cover-3", 1), None)  # still training: in neither the table nor the figure
+    fake_run(run_dir(spec, "magac", "cover-3", 7), -87.0)  # a seed outside the grid, in the same folder
+    fake_run(run_dir(spec, "maac", "cover-3", 1), -81.0)
     runs = curves(spec)["cover-3"]
     assert sorted(runs) == ["maac", "magac"]
     assert [r.path.name for r in runs["magac"]] == ["cover-3_1"] and [r.final for r in runs["maac"]] == [-81.0]
