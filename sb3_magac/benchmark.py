@@ -288,7 +288,7 @@ def leads(rows: list[dict[str, Any]], envs: Sequence[str]) -> list[str]:
                    else "behind" if margin <= 0 else "larger than both CIs" if all(over)
                    else f"larger than {a['algo']}'s CI only" if over[0]
                    else f"larger than {b['algo']}'s CI only" if over[1] else "inside both CIs")
-        single = " (a one-seed CI is over episodes, not seeds)" if min(a["seeds"], b["seeds"]) < 2 else ""
+        single = " (a one-seed CI is over episodes, not seeds)" if "episodes" in (a["ci_over"], b["ci_over"]) else ""
         out.append(f"- {env_id}: {a['algo']} {margin:+.2f} on {b['algo']} (CIs ± {a['ci95']:.2f}, "
                    f"± {b['ci95']:.2f}): {verdict}{single}")
     return ["", "MAGAC's best row against the best baseline, per env id:", ""] + out if out else []
