@@ -53,10 +53,16 @@ cover-10:
   <<: *table1
   n_timesteps: 1250000
 
-# the paper's Table 1 at the paper's budget; measured: -9.59 +- 4.33 after 125k env steps, seed 0
-# (docs/results.md; the paper's MAGAC: -18.18)
+# the paper's Table 1 (K=3: formation's observations do not show the other agents, so the actor needs
+#   the graph) with gamma 0.95. Probes at 25k env steps, seed 0, 1000 evaluation episodes (session 8,
+#   sb3-magac train --algo magac --env formation-3 -n 75000 --eval-freq 0 --final-episodes 1000
+#   -params ...; docs/results.md): Table 1 -12.77, gamma 0.95 -11.73 (this entry), gamma 0.9 -11.71,
+#   gamma 0.95 + attention aggregation -12.17 (twice the time), gamma 0.95 + ent_coef 0.01 -13.16,
+#   tag-3v1's entry (K=0) -31.24, cover-3's entry (K=0, attention critic) -29.56.
+# Issue 3 (H=64, gamma 0.95, K=3): -9.59 +- 4.33 after 125k env steps, seed 0 (the paper's MAGAC: -18.18).
 formation-3:
   <<: *table1
+  gamma: 0.95
 
 # the paper's Table 1 at the paper's budget (not tuned here)
 formation-10:
