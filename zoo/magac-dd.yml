@@ -41,9 +41,11 @@ cover-10:
   <<: *table1
   n_timesteps: 1250000
 
-# the paper's Table 1 at the paper's budget (not tuned here)
+# MAGAC's formation-3 entry (zoo/magac.yml: Table 1 with gamma 0.95) with the dual critic (not run here:
+#   the paper has no MAGAC-DD formation row)
 formation-3:
   <<: *table1
+  gamma: 0.95
 
 # the paper's Table 1 at the paper's budget (not tuned here)
 formation-10:
