@@ -58,7 +58,8 @@ cover-10:
 #   sb3-magac train --algo magac --env formation-3 -n 75000 --eval-freq 0 --final-episodes 1000
 #   -params ...; docs/results.md): Table 1 -12.77, gamma 0.95 -11.73 (this entry), gamma 0.9 -11.71,
 #   gamma 0.95 + attention aggregation -12.17 (twice the time), gamma 0.95 + ent_coef 0.01 -13.16,
-#   tag-3v1's entry (K=0) -31.24, cover-3's entry (K=0, attention critic) -29.56.
+#   tag-3v1's entry (K=0) -31.24, cover-3's entry (K=0, attention critic) -29.56. Then 5 seeds, MASAC also
+#   at gamma 0.95 (sb3-magac benchmark --budget 1000): MAGAC -12.38 +- 0.72, MASAC -12.30 +- 0.81, a tie.
 # Issue 3 (H=64, gamma 0.95, K=3): -9.59 +- 4.33 after 125k env steps, seed 0 (the paper's MAGAC: -18.18).
 formation-3:
   <<: *table1

@@ -31,7 +31,8 @@ cover-10:
 # the paper's Table 1 with gamma 0.95, MAGAC's formation-3 change, so that the Table-2 comparison is not
 #   one tuned entry against an untuned one: at 25k env steps, seed 0, 1000 evaluation episodes (session 8,
 #   sb3-magac train --algo masac --env formation-3 -n 75000 --eval-freq 0 --final-episodes 1000
-#   -params gamma:0.95) Table 1 -14.15, gamma 0.95 -12.66 (MAGAC: -12.77 -> -11.73).
+#   -params gamma:0.95) Table 1 -14.15, gamma 0.95 -12.66 (MAGAC: -12.77 -> -11.73). 5 seeds at that budget:
+#   -12.30 +- 0.81 (MAGAC -12.38 +- 0.72; docs/results.md).
 formation-3:
   <<: *table1
   gamma: 0.95
