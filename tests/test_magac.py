@@ -12,7 +12,7 @@ import torch as th
 from helpers import fixed_batch
 
 from sb3_magac import MAGAC
-from sb3_magac.common.graph import AttentionAggregation, aggregate_others
+from sb3_magac.common.graph import AttentionAggregation, aggregate_edges, aggregate_others
 from sb3_magac.magac.policies import GlobalCritic
 from sb3_magac.masac.policies import ConcatCritic
 from sb3_magac.wrappers import make_vec_env
@@ -37,6 +37,21 @@ def test_aggregate_others_matches_brute_force(how: str) -> None:
         want = {"mean": others.mean(1), "sum": others.sum(1), "max": others.max(1).values}[how]
         assert th.allclose(got[:, i], want, atol=1e-6)
     assert th.equal(aggregate_others(m[:, :1], how), th.zeros_like(m[:, :1]))
+
+
+def test_edge_aggregation_matches_brute_force_and_sees_pairs() -> None:
+    u, r, act = th.randn(4, 5, 3), th.randn(4, 5, 3), th.nn.ReLU()
+    got = aggregate_edges(u, r, act)
+    for i in range(5):
+        want = th.stack([act(u[:, j] + r[:, i]) for j in range(5) if j != i], dim=1).mean(1)
+        assert th.allclose(got[:, i], want, atol=1e-6)
+    assert th.equal(aggregate_edges(u[:, :1], r[:, :1], act), th.zeros_like(u[:, :1]))
+    # two neighbour sets with the same mean message: the mean aggregation cannot tell them apart, the
+    # pairwise nonlinearity can
+    a = th.tensor([[[0.0], [1.0], [-1.0]]])
+    b = th.tensor([[[0.0], [0.0], [0.0]]])
+    assert th.allclose(aggregate_others(a, "mean")[:, 0], aggregate_others(b, "mean")[:, 0])
+    assert not th.allclose(aggregate_edges(a, a, act)[:, 0], aggregate_edges(b, b, act)[:, 0])
 
 
 def test_attention_weights_the_others_and_reduces_to_the_mean() -> None:
@@ -69,7 +84,7 @@ def test_attention_global_critic_is_equivariant_and_reads_the_others_actions() -
     assert (critic(s, a2)[:, :, 0] - q[:, :, 0]).abs().max() > 1e-4
 
 
-@pytest.mark.parametrize("critic", ["mean", "attention", "concat"])
+@pytest.mark.parametrize("critic", ["mean", "attention", "edge", "concat"])
 def test_detach_others_sends_the_actor_gradient_to_the_own_action_only(critic: str) -> None:
     th.manual_seed(0)
     if critic == "concat":
@@ -88,6 +103,7 @@ def test_detach_others_sends_the_actor_gradient_to_the_own_action_only(critic: s
 
 @pytest.mark.parametrize("extra", [{"aggregation": "mean"}, {"aggregation": "max"}, {"aggregation": "sum"},
                                    {"aggregation": "attention", "n_graph_layers": 2},
+                                   {"aggregation": "edge", "n_graph_layers": 2},
                                    {"skip": True, "residual": True}, {"encoder_mode": "separate"}])
 def test_permutation_equivariance(extra: dict) -> None:
     model = small_model(policy_kwargs={**SMALL, **extra})

@@ -3,7 +3,8 @@
 Everything here works on joint tensors ``(B, N, ...)``: B samples (env copies) of N agents. No weight
 depends on N. The fixed aggregations build no N x N tensor: aggregating over the *other* agents is O(N)
 (``(sum - self) / (N - 1)`` for the mean; a top-2 for the max). ``"attention"`` (an option, not the
-paper's) weighs the others by a learned softmax and is O(N^2) per sample.
+paper's) weighs the others by a learned softmax and ``"edge"`` (an option, not the paper's) passes each
+pair (i, j) through its own nonlinearity before the mean; both are O(N^2) per sample.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import torch as th
 from torch import nn
 
 FIXED_AGGREGATIONS = ("mean", "sum", "max")  # aggregate_others: no weights, O(N)
-AGGREGATIONS = (*FIXED_AGGREGATIONS, "attention")
+AGGREGATIONS = (*FIXED_AGGREGATIONS, "attention", "edge")
 
 
 def aggregate_others(messages: th.Tensor, how: str = "mean") -> th.Tensor:
@@ -35,6 +36,23 @@ def aggregate_others(messages: th.Tensor, how: str = "mean") -> th.Tensor:
         is_argmax = idx[:, :1] == th.arange(n, device=messages.device).view(1, n, 1)  # (B, N, H)
         return th.where(is_argmax, top[:, 1:2], top[:, :1])
     raise ValueError(f"unknown aggregation {how!r}; use one of {FIXED_AGGREGATIONS}")
+
+
+def aggregate_edges(senders: th.Tensor, receivers: th.Tensor, act: nn.Module) -> th.Tensor:
+    """Pairwise messages, then their mean over the others: ``AGG_i = mean_{j != i} act(u_j + r_i)`` with
+    ``u_j`` the sender's and ``r_i`` the receiver's linear term, i.e. ``act(W [h_i, h_j] + b)`` per edge.
+    ``(B, N, H), (B, N, H) -> (B, N, H)``; builds one ``(B, N, N, H)`` tensor. A lone node receives zeros.
+
+    Unlike the mean of ``W_v h_j``, which only sees the others' average, the nonlinearity acts on each
+    pair, so agent i can weigh a neighbour by where it is relative to itself (an MPNN / EdgeConv message,
+    Gilmer et al. 2017, Wang et al. 2019).
+    """
+    n = senders.shape[1]
+    if n == 1:
+        return th.zeros_like(senders)
+    pairs = act(senders.unsqueeze(1) + receivers.unsqueeze(2))  # [b, i, j, H]
+    eye = th.eye(n, dtype=th.bool, device=senders.device).unsqueeze(-1)
+    return pairs.masked_fill(eye, 0.0).sum(dim=2) / (n - 1)
 
 
 def mlp(in_dim: int, hidden: Sequence[int], out_dim: int | None, activation_fn: type[nn.Module]) -> nn.Sequential:
@@ -137,7 +155,8 @@ class GraphLayer(nn.Module):
 
     With ``residual=True`` the layer adds its input back, ``h_i <- h_i + sigma(...)``, so an agent's own
     encoding survives K rounds of averaging with the others (an option; off by default, as in the paper).
-    ``aggregation="attention"`` replaces the mean by ``AttentionAggregation`` (``attention_heads`` heads).
+    ``aggregation="attention"`` replaces the mean by ``AttentionAggregation`` (``attention_heads`` heads);
+    ``aggregation="edge"`` by ``aggregate_edges``, the mean of ``sigma(W_v h_j + W_u h_i)`` over j != i.
     """
 
     def __init__(self, in_dim: int, out_dim: int, activation_fn: type[nn.Module], aggregation: str,
@@ -152,6 +171,7 @@ class GraphLayer(nn.Module):
         self.act = activation_fn()
         self.aggregation, self.residual = aggregation, residual
         self.attention = AttentionAggregation(in_dim, attention_heads) if aggregation == "attention" else None
+        self.W_u = nn.Linear(in_dim, in_dim, bias=False) if aggregation == "edge" else None  # the receiver's term
 
     def forward(self, h: th.Tensor, detach_others: bool = False) -> th.Tensor:
         """One round. With ``detach_others`` the messages (and attention keys) read ``h.detach()``: node i's
@@ -160,6 +180,8 @@ class GraphLayer(nn.Module):
         messages = self.W_v(src)
         if self.attention is not None:
             agg = self.attention(h, messages, others=src)
+        elif self.W_u is not None:
+            agg = aggregate_edges(messages, self.W_u(h), self.act)
         else:
             agg = aggregate_others(messages, self.aggregation)  # (B, N, H)
         out = self.act(self.W_f(th.cat([h, agg], dim=-1)))

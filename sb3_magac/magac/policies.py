@@ -119,7 +119,8 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
     :param class_obs_dims: unpadded observation size per agent class (filled in from the env).
     :param hidden_dim: width of ``h_i`` and ``s_i``.
     :param n_graph_layers: K of Algorithm 1 (the paper: 3).
-    :param aggregation: "mean" (the paper), "max", "sum" or "attention" (``AttentionAggregation``).
+    :param aggregation: "mean" (the paper), "max", "sum", "attention" (``AttentionAggregation``) or
+        "edge" (``aggregate_edges``: a nonlinearity per pair before the mean).
     :param critic_aggregation: the global critic's aggregation over the others' ``[s_j, a_j]``
         (default: ``aggregation``).
     :param attention_heads: heads of the "attention" aggregation.
