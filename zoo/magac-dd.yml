@@ -55,7 +55,7 @@ formation-10:
 # MAGAC's tuned tag-3v1 entry (zoo/magac.yml) with the dual critic. The paper's Table 1 here (the
 # previous entry) did not learn: fifth budget 9.87 (seed 0), full budget 16.5 on 20 episodes at 87.5k
 # env steps when it was stopped (random 13.5; docs/results.md, session 5).
-tag-3v1:
+tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
   batch_size: 128
@@ -65,7 +65,8 @@ tag-3v1:
   global_reward: team
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0}
 
-# the paper's Table 1 at the paper's budget (not tuned here); 6 learning predators
+# MAGAC's tag-6v2 entry (zoo/magac.yml: its tuned tag-3v1 entry at 6 learning predators) with the dual
+#   critic, i.e. the tag-3v1 entry above. Table 1 was this id's entry until session 10.
 tag-6v2:
-  <<: *table1
+  <<: *tag3v1
   n_timesteps: 750000

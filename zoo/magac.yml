@@ -76,7 +76,7 @@ formation-10:
 # Checked at that budget (sb3-magac train -n 45000, seeds 0 and 1, 200 evaluation episodes each;
 #   docs/results.md): this entry 31.35 / 27.15 (mean 29.25), the paper's Table 1 settings (the
 #   default entry) 8.40 / 5.85 (mean 7.12). n_timesteps stays the paper's budget.
-tag-3v1:
+tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
   batch_size: 128
@@ -86,7 +86,10 @@ tag-3v1:
   global_reward: team
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0}
 
-# the paper's Table 1 at the paper's budget (not tuned here); 6 learning predators
+# the tag-3v1 entry above (tuned at N=3) at 6 learning predators, chosen before any run at N=6 with it
+#   beyond 200 episodes: at N=3 the paper's Table 1 (K=3) did not learn tag at either budget, the tuned
+#   entry did; at 200 episodes on tag-6v2 (seed 0, docs/results.md, session 5) Table 1 107.52, this
+#   entry 111.36 (random 80.4). Table 1 was this id's entry until session 10.
 tag-6v2:
-  <<: *table1
+  <<: *tag3v1
   n_timesteps: 750000
