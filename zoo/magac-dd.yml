@@ -67,6 +67,8 @@ tag-3v1: &tag3v1
 
 # MAGAC's tag-6v2 entry (zoo/magac.yml: its tuned tag-3v1 entry at 6 learning predators) with the dual
 #   critic, i.e. the tag-3v1 entry above. Table 1 was this id's entry until session 10.
+# At 1000 episodes, 3 seeds (sb3-magac benchmark --budget 1000, session 10; docs/results.md): MAGAC-DD 172.30 +- 24.28,
+#   MAAC 183.12 +- 71.65 (first), SAC 154.76.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000

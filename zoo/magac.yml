@@ -90,6 +90,8 @@ tag-3v1: &tag3v1
 #   beyond 200 episodes: at N=3 the paper's Table 1 (K=3) did not learn tag at either budget, the tuned
 #   entry did; at 200 episodes on tag-6v2 (seed 0, docs/results.md, session 5) Table 1 107.52, this
 #   entry 111.36 (random 80.4). Table 1 was this id's entry until session 10.
+# At 1000 episodes, 3 seeds (sb3-magac benchmark --budget 1000, session 10; docs/results.md): MAGAC 163.76 +- 46.34,
+#   MAAC 183.12 +- 71.65 (first), SAC 154.76.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
