@@ -20,7 +20,7 @@ def raw_rate(env_id: str, n_envs: int, seconds: float) -> float:
     import importlib
 
     spec = parse_env_id(env_id)
-    mod = importlib.import_module(f"mpe2.{spec.module}")
+    mod = importlib.import_module(f"mpe2.{spec.module}")  # the newest installed version of the family
     envs = [mod.parallel_env(continuous_actions=True, max_cycles=25, **spec.fixed) for _ in range(n_envs)]
     for e in envs:
         e.reset(seed=0)

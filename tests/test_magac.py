@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import importlib
 import subprocess
 import sys
 
@@ -15,7 +16,7 @@ from sb3_magac import MAGAC
 from sb3_magac.common.graph import AttentionAggregation, aggregate_edges, aggregate_others
 from sb3_magac.magac.policies import GlobalCritic
 from sb3_magac.masac.policies import ConcatCritic
-from sb3_magac.wrappers import make_vec_env
+from sb3_magac.wrappers import make_vec_env, mpe2_module
 
 SMALL = {"hidden_dim": 32, "net_arch": [32, 32]}
 PO = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}  # fixed-size observations for any N
@@ -155,15 +156,12 @@ def test_env_without_layout_is_refused(maker: str) -> None:
     if maker == "gym":
         env = gym.make("Pendulum-v1")
     elif maker == "parallel":
-        from mpe2 import simple_spread_v3
-
-        env = simple_spread_v3.parallel_env(continuous_actions=True)
+        env = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}").parallel_env(continuous_actions=True)
     else:
         import supersuit as ss
-        from mpe2 import simple_spread_v3
 
-        env = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(
-            simple_spread_v3.parallel_env(continuous_actions=True)), 1, base_class="stable_baselines3")
+        raw = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}").parallel_env(continuous_actions=True)
+        env = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(raw), 1, base_class="stable_baselines3")
     with pytest.raises(TypeError, match="make_vec_env"):
         MAGAC("GraphPolicy", env)
 

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import importlib
+
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium import spaces
-from mpe2 import simple_spread_v3, simple_tag_v3
 from pettingzoo.test import parallel_api_test
 from pettingzoo.utils.env import ParallelEnv
 from stable_baselines3 import SAC
@@ -21,9 +22,13 @@ from sb3_magac.wrappers import (
     ScriptedAgents,
     make_parallel_env,
     make_vec_env,
+    mpe2_module,
+    parse_env_id,
 )
 
 EPISODE = 25  # the default max_cycles
+simple_spread = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}")  # v3 in mpe2 1.1, v4 in 1.2
+simple_tag = importlib.import_module(f"mpe2.{mpe2_module('simple_tag')}")
 
 
 def random_actions(n_steps: int, n_slots: int, seed: int = 0) -> np.ndarray:
@@ -110,7 +115,8 @@ def slot_actions(n_slots: int, step: int) -> np.ndarray:
     ("tag-3v1", {}),
     ("tag-3v1", {"prey": "learn"}),
     ("tag-3v1", {"prey": "flee"}),
-    ("simple_line_v1", {}),
+    ("simple_line", {}),
+    (mpe2_module("simple_line"), {}),
 ])
 def test_parallel_api(env_id: str, kwargs: dict) -> None:
     env = make_parallel_env(env_id, **kwargs)
@@ -119,7 +125,7 @@ def test_parallel_api(env_id: str, kwargs: dict) -> None:
 
 
 def test_parallel_api_scripted_agents() -> None:
-    raw = simple_tag_v3.parallel_env(num_good=1, num_adversaries=3, num_obstacles=2, continuous_actions=True)
+    raw = simple_tag.parallel_env(num_good=1, num_adversaries=3, num_obstacles=2, continuous_actions=True)
     env = ScriptedAgents(raw, {"agent_0": RandomPolicy(raw.action_space("agent_0"))})
     assert env.possible_agents == ["adversary_0", "adversary_1", "adversary_2"]
     parallel_api_test(env, num_cycles=100)
@@ -256,7 +262,7 @@ def test_agent_leaving_mid_episode_keeps_its_slot() -> None:
 def test_cover_reward_split_matches_mpe2(local_ratio: float) -> None:
     n_envs, n, seed, n_episodes = 6, 3, 11, 4  # 24 episodes: 34 slot-steps with a collision
     venv = make_vec_env("cover-3", n_envs=n_envs, seed=seed, local_ratio=local_ratio)
-    raws = [simple_spread_v3.parallel_env(N=3, local_ratio=local_ratio, continuous_actions=True,
+    raws = [simple_spread.parallel_env(N=3, local_ratio=local_ratio, continuous_actions=True,
                                           max_cycles=EPISODE) for _ in range(n_envs)]
     raw_obs = [r.reset(seed=seed + e)[0] for e, r in enumerate(raws)]
     names = raws[0].possible_agents
@@ -347,6 +353,44 @@ def test_seed_reproducibility_tag_random_prey() -> None:
     assert not np.allclose(a[1, :3], c[1, :3])
     np.testing.assert_array_equal(a[:, 3:], c[:, 3:])
     venv.close()
+
+
+# ----- 4b. the mpe2 version ----------------------------------------------------------------------------
+# Every score in docs/results.md was measured on mpe2 1.1.1 (simple_spread_v3 / simple_formation_v1 /
+# simple_tag_v3). mpe2 1.2 renamed them (_v4 / _v2 / _v4) for a change (success on the last cycle is a
+# termination) that needs terminate_on_success=True, which no scenario here sets. These figures were
+# taken on mpe2 1.1.1 (and are the same on 1.2.0): if an mpe2 release changes the dynamics, the
+# observations or the rewards of an env id, this fails, and the results must be re-measured (or mpe2
+# pinned) before they are compared with docs/results.md.
+MPE2_1_1_1_FINGERPRINTS = {  # obs sum, obs sum of squares, VecEnv reward sum, score sum, team sum, dones
+    ("cover-3", ()): [-482.7973913979513, 3510.4030322464046, -764.8432006835938, -764.8432354325578,
+                      -758.8432354325577, 12],
+    ("formation-3", ()): [-34.53157260455191, 803.2965266322143, -297.51092529296875, -297.5109076768226,
+                          -297.5109076768226, 12],
+    ("tag-3v1", ()): [-433.7222467945976, 2882.6927286134996, 90.0, 90.0, 90.0, 12],
+    ("tag-6v2", ()): [578.5657153782358, 9631.48066918233, 960.0, 960.0, 960.0, 24],
+    ("cover-5", (("num_agent_neighbors", 2), ("num_landmark_neighbors", 2))): [
+        -185.33311606441566, 2717.782663240022, -1436.2266845703125, -1436.2266579801294, -1420.2266579801294, 20],
+}
+
+
+@pytest.mark.parametrize(("env_id", "kwargs"), list(MPE2_1_1_1_FINGERPRINTS))
+def test_trajectories_match_mpe2_1_1_1(env_id: str, kwargs: tuple) -> None:
+    venv = make_vec_env(env_id, n_envs=2, seed=7, **dict(kwargs))
+    rng = np.random.default_rng(3)
+    obs, rewards, scores, teams, dones = [venv.reset()], [], [], [], 0
+    for _ in range(2 * EPISODE + 10):  # two episode ends, then into a third episode
+        o, r, d, infos = venv.step(rng.uniform(0, 1, (venv.num_envs, *venv.action_space.shape)).astype(np.float32))
+        obs.append(o)
+        rewards.append(r)
+        dones += int(d.sum())
+        scores.append([i["score"] for i in infos])
+        teams.append([i["team_reward"] for i in infos])
+    venv.close()
+    o = np.stack(obs).astype(np.float64)
+    got = [o.sum(), (o ** 2).sum(), np.sum(rewards), np.sum(scores), np.sum(teams), dones]
+    np.testing.assert_allclose(got, MPE2_1_1_1_FINGERPRINTS[(env_id, kwargs)], rtol=1e-6, err_msg=(
+        f"{env_id} {dict(kwargs)} no longer behaves as on mpe2 1.1.1, on which docs/results.md was measured"))
 
 
 # ----- 5. Stable-Baselines3 SAC ------------------------------------------------------------------------
@@ -546,10 +590,15 @@ def test_missing_attribute_in_subprocess() -> None:
 def test_unknown_env_id() -> None:
     with pytest.raises(ValueError, match="unknown env id") as err:
         make_vec_env("nonsense-3")
-    for valid in ("cover-N", "formation-N", "tag-PvQ", "simple_spread_v3", "simple_line_v1"):
+    for valid in ("cover-N", "formation-N", "tag-PvQ", mpe2_module("simple_spread"), "simple_line"):
         assert valid in str(err.value)
     with pytest.raises(ValueError, match="unknown env id"):
         make_parallel_env("cover-x")
+    newest = mpe2_module("simple_line")
+    stale = f"simple_line_v{int(newest.rsplit('_v', 1)[1]) + 1}"  # a version this mpe2 does not have
+    with pytest.raises(ValueError, match=f"no '{stale}': it installs '{newest}'; pass 'simple_line'"):
+        make_vec_env(stale)
+    assert parse_env_id("simple_line").module == newest == mpe2_module("simple_line")
 
 
 def test_unknown_kwarg() -> None:
@@ -572,7 +621,7 @@ def test_non_parallel_env_factory() -> None:
     with pytest.raises(TypeError, match="ParallelEnv"):
         MultiAgentVecEnv(lambda: gym.make("Pendulum-v1"))
     with pytest.raises(TypeError, match="ParallelEnv"):
-        MultiAgentVecEnv(lambda: simple_spread_v3.env(N=3, continuous_actions=True))
+        MultiAgentVecEnv(lambda: simple_spread.env(N=3, continuous_actions=True))
 
 
 # ----- 10. render ------------------------------------------------------------------------------------------

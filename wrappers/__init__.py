@@ -4,7 +4,7 @@
 This package never imports the algorithms.
 """
 
-from .scenarios import RewardSplit, Split, make_parallel_env, make_vec_env, parse_env_id, valid_kwargs
+from .scenarios import RewardSplit, Split, make_parallel_env, make_vec_env, mpe2_module, parse_env_id, valid_kwargs
 from .scripted import FleePolicy, RandomPolicy, ScriptedAgents, ScriptedPolicy
 from .vec_env import MultiAgentVecEnv, agent_class_name
 
@@ -19,6 +19,7 @@ __all__ = [
     "agent_class_name",
     "make_parallel_env",
     "make_vec_env",
+    "mpe2_module",
     "parse_env_id",
     "valid_kwargs",
 ]

@@ -2,19 +2,24 @@
 
 | id            | mpe2 env              | team reward (global critic)      | individual reward (local) | score     |
 |---------------|-----------------------|----------------------------------|---------------------------|-----------|
-| ``cover-N``   | simple_spread_v3(N)   | ``scenario.global_reward``       | ``scenario.reward(agent)`` | team+ind. |
-| ``formation-N``| simple_formation_v1(N)| the shared reward               | 0                          | team      |
-| ``tag-PvQ``   | simple_tag_v3(Q, P)   | the predator's mpe2 reward       | +10 per contact of its own | team      |
+| ``cover-N``   | simple_spread(N)      | ``scenario.global_reward``       | ``scenario.reward(agent)`` | team+ind. |
+| ``formation-N``| simple_formation(N)  | the shared reward               | 0                          | team      |
+| ``tag-PvQ``   | simple_tag(Q, P)      | the predator's mpe2 reward       | +10 per contact of its own | team      |
 
-(DESIGN.md, "The scenarios and the score".) Any other mpe2 module name (``"simple_line_v1"``) takes
-the generic path: team = the agent's own mpe2 reward, individual = 0, score = the sum of rewards.
-Defaults: continuous actions, 25-step episodes.
+(DESIGN.md, "The scenarios and the score".) Each family resolves to the newest version mpe2 installs
+(``simple_spread_v3`` / ``simple_formation_v1`` / ``simple_tag_v3`` in mpe2 1.1, ``_v4`` / ``_v2`` /
+``_v4`` in 1.2, whose only change at the defaults here, ``terminate_on_success=False``, is none:
+tests/test_wrappers.py pins the trajectories to those of mpe2 1.1.1, which every result in
+docs/results.md was measured on). Any other mpe2 module name (``"simple_line_v2"``), or a family name
+(``"simple_line"``), takes the generic path: team = the agent's own mpe2 reward, individual = 0,
+score = the sum of rewards. Defaults: continuous actions, 25-step episodes.
 """
 
 from __future__ import annotations
 
 import functools
 import importlib
+import importlib.metadata
 import inspect
 import re
 from collections.abc import Callable
@@ -117,29 +122,47 @@ class ScenarioSpec:
 
 
 WRAPPER_KWARGS = {"prey": "tag only: 'random' (default), 'flee' or 'learn'"}
-FAMILIES = ("cover-N", "formation-N", "tag-PvQ", "<any mpe2 module, e.g. simple_line_v1>")
+FAMILIES = ("cover-N", "formation-N", "tag-PvQ", "<any mpe2 module or family, e.g. simple_line>")
 
 
+@functools.cache
 def _mpe2_modules() -> list[str]:
     from mpe2.all_modules import mpe_environments
 
-    return sorted(name.split("/")[-1] for name in mpe_environments)
+    return sorted(name.split("/")[-1] for name in mpe_environments)  # (a cached list: do not mutate)
+
+
+def mpe2_module(family: str) -> str:
+    """The newest installed version of an mpe2 env family: ``"simple_spread"`` -> ``"simple_spread_v4"``
+    under mpe2 1.2 (``"simple_spread_v3"`` under 1.1). mpe2 renames a module when it changes any
+    behaviour (1.2 did, for an option the scenarios here leave off), so no version is hard-coded."""
+    pattern = rf"{re.escape(family)}_v(\d+)"
+    versions = [(int(m[1]), name) for name in _mpe2_modules() if (m := re.fullmatch(pattern, name))]
+    if not versions:
+        raise ValueError(f"mpe2 has no {family!r} env; installed: {', '.join(_mpe2_modules())}")
+    return max(versions)[1]
 
 
 def parse_env_id(env_id: str) -> ScenarioSpec:
     """``cover-3`` / ``formation-10`` / ``tag-3v1`` / an mpe2 module name -> its ``ScenarioSpec``."""
     if m := re.fullmatch(r"cover-(\d+)", env_id):
-        return ScenarioSpec("simple_spread_v3", {"N": int(m[1])}, split_cover)
+        return ScenarioSpec(mpe2_module("simple_spread"), {"N": int(m[1])}, split_cover)
     if m := re.fullmatch(r"formation-(\d+)", env_id):
-        return ScenarioSpec("simple_formation_v1", {"N": int(m[1])}, split_shared)
+        return ScenarioSpec(mpe2_module("simple_formation"), {"N": int(m[1])}, split_shared)
     if m := re.fullmatch(r"tag-(\d+)v(\d+)", env_id):
         p, q = int(m[1]), int(m[2])
-        return ScenarioSpec("simple_tag_v3", {"num_adversaries": p, "num_good": q,
-                                              "num_obstacles": 3 if (p, q) == (6, 2) else 2}, split_tag)
+        return ScenarioSpec(mpe2_module("simple_tag"), {"num_adversaries": p, "num_good": q,
+                                                       "num_obstacles": 3 if (p, q) == (6, 2) else 2}, split_tag)
     modules = _mpe2_modules()
     name = env_id.removeprefix("mpe2.")
     if name in modules:
         return ScenarioSpec(name, {}, split_shared)
+    if any(re.fullmatch(rf"{re.escape(name)}_v\d+", m) for m in modules):
+        return ScenarioSpec(mpe2_module(name), {}, split_shared)
+    if (family := re.fullmatch(r"(.+)_v\d+", name)) and any(m.startswith(f"{family[1]}_v") for m in modules):
+        raise ValueError(f"mpe2 {importlib.metadata.version('mpe2')} has no {name!r}: it installs "
+                         f"{mpe2_module(family[1])!r}; pass {family[1]!r} for the newest version, or install "
+                         f"the mpe2 release that has {name!r}")
     raise ValueError(f"unknown env id {env_id!r}: use one of {', '.join(FAMILIES)}; "
                      f"mpe2 modules: {', '.join(modules)}")
 
