@@ -25,7 +25,7 @@ default: &table1
 # is then the dual critic alone. The paper's Table 1 here (K=3, gamma 0.99; the previous entry) does not
 # learn on this machine: fifth budget -110.59 (seed 0, docs/benchmark/magac-dd-cover-3_1.json), full
 # budget stopped at 25k env steps at -116.8 (docs/results.md, session 5).
-cover-3:
+cover-3: &cover3
   <<: *table1
   learning_rate: 0.00097
   batch_size: 256
@@ -36,10 +36,12 @@ cover-3:
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
                   critic_aggregation: attention, critic_graph_layers: 2}
 
-# the paper's Table 1 at the paper's budget (not tuned here)
+# MAGAC's cover-10 entry (zoo/magac.yml: cover-3's tuned entry with the mean global critic) with the dual
+#   critic (session 11; before: the paper's Table 1)
 cover-10:
-  <<: *table1
+  <<: *cover3
   n_timesteps: 1250000
+  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate}
 
 # MAGAC's formation-3 entry (zoo/magac.yml: Table 1 with gamma 0.95) with the dual critic (not run here:
 #   the paper has no MAGAC-DD formation row)

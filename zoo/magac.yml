@@ -37,7 +37,7 @@ default: &table1
 #   layers -94.85 (this entry; 2-3x the update time of the mean critic), gamma 0.95 instead -101.64,
 #   the paper's Table 1 rates and batch instead -101.99. The paper's mean aggregation is the default
 #   entry's and the other env ids'.
-cover-3:
+cover-3: &cover3
   <<: *table1
   learning_rate: 0.00097
   batch_size: 256
@@ -48,10 +48,16 @@ cover-3:
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
                   critic_aggregation: attention, critic_graph_layers: 2}
 
-# the paper's Table 1 at the paper's budget (not tuned here)
+# cover-3's tuned entry (above: lr 9.7e-4, batch 256, gamma 0.9, tau 0.01, ent_coef 0.01, global_reward
+#   reward, K=0, the actor on its own encoder, H=128) with the paper's mean global critic in place of
+#   cover-3's two attention layers, whose O(N^2) cost at N=10 is 3x this run's (993 s vs 308 s for 200
+#   episodes, session 5). Chosen from the N=3 evidence (session 11), not tuned at N=10. Before: the
+#   paper's Table 1 (K=3), which scored -979.78 at 200 episodes (random: -1022.5) and, trained 1000
+#   episodes with nearest-first observations, -1205.71, worse than random (docs/results.md, "Transfer").
 cover-10:
-  <<: *table1
+  <<: *cover3
   n_timesteps: 1250000
+  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate}
 
 # the paper's Table 1 (K=3: formation's observations do not show the other agents, so the actor needs
 #   the graph) with gamma 0.95. Probes at 25k env steps, seed 0, 1000 evaluation episodes (session 8,
