@@ -8,9 +8,9 @@
 
 (DESIGN.md, "The scenarios and the score".) Each family resolves to the newest version mpe2 installs
 (``simple_spread_v3`` / ``simple_formation_v1`` / ``simple_tag_v3`` in mpe2 1.1, ``_v4`` / ``_v2`` /
-``_v4`` in 1.2, whose only change at the defaults here, ``terminate_on_success=False``, is none:
-tests/test_wrappers.py pins the trajectories to those of mpe2 1.1.1, which every result in
-docs/results.md was measured on). Any other mpe2 module name (``"simple_line_v2"``), or a family name
+``_v4`` in 1.2, renamed for a change that only ``terminate_on_success=True`` turns on, which these ids
+leave off; tests/test_wrappers.py pins each id's trajectories to those of mpe2 1.1.1, which every
+result in docs/results.md was measured on). Any other mpe2 module name (``"simple_line_v2"``), or a family name
 (``"simple_line"``), takes the generic path: team = the agent's own mpe2 reward, individual = 0,
 score = the sum of rewards. Defaults: continuous actions, 25-step episodes.
 """
