@@ -155,13 +155,12 @@ def test_env_without_layout_is_refused(maker: str) -> None:
 
     if maker == "gym":
         env = gym.make("Pendulum-v1")
-    elif maker == "parallel":
-        env = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}").parallel_env(continuous_actions=True)
     else:
+        env = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}").parallel_env(continuous_actions=True)
+    if maker == "supersuit":
         import supersuit as ss
 
-        raw = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}").parallel_env(continuous_actions=True)
-        env = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(raw), 1, base_class="stable_baselines3")
+        env = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(env), 1, base_class="stable_baselines3")
     with pytest.raises(TypeError, match="make_vec_env"):
         MAGAC("GraphPolicy", env)
 

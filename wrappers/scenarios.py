@@ -132,15 +132,20 @@ def _mpe2_modules() -> list[str]:
     return sorted(name.split("/")[-1] for name in mpe_environments)  # (a cached list: do not mutate)
 
 
+def _newest(family: str) -> str | None:
+    """The newest installed ``<family>_v<k>`` mpe2 module, or None."""
+    pattern = rf"{re.escape(family)}_v(\d+)"
+    versions = [(int(m[1]), name) for name in _mpe2_modules() if (m := re.fullmatch(pattern, name))]
+    return max(versions)[1] if versions else None
+
+
 def mpe2_module(family: str) -> str:
     """The newest installed version of an mpe2 env family: ``"simple_spread"`` -> ``"simple_spread_v4"``
     under mpe2 1.2 (``"simple_spread_v3"`` under 1.1). mpe2 renames a module when it changes any
     behaviour (1.2 did, for an option the scenarios here leave off), so no version is hard-coded."""
-    pattern = rf"{re.escape(family)}_v(\d+)"
-    versions = [(int(m[1]), name) for name in _mpe2_modules() if (m := re.fullmatch(pattern, name))]
-    if not versions:
+    if (name := _newest(family)) is None:
         raise ValueError(f"mpe2 has no {family!r} env; installed: {', '.join(_mpe2_modules())}")
-    return max(versions)[1]
+    return name
 
 
 def parse_env_id(env_id: str) -> ScenarioSpec:
@@ -157,11 +162,11 @@ def parse_env_id(env_id: str) -> ScenarioSpec:
     name = env_id.removeprefix("mpe2.")
     if name in modules:
         return ScenarioSpec(name, {}, split_shared)
-    if any(re.fullmatch(rf"{re.escape(name)}_v\d+", m) for m in modules):
-        return ScenarioSpec(mpe2_module(name), {}, split_shared)
-    if (family := re.fullmatch(r"(.+)_v\d+", name)) and any(m.startswith(f"{family[1]}_v") for m in modules):
+    if newest := _newest(name):  # a family name: its newest version
+        return ScenarioSpec(newest, {}, split_shared)
+    if (family := re.fullmatch(r"(.+)_v\d+", name)) and (newest := _newest(family[1])):  # another version
         raise ValueError(f"mpe2 {importlib.metadata.version('mpe2')} has no {name!r}: it installs "
-                         f"{mpe2_module(family[1])!r}; pass {family[1]!r} for the newest version, or install "
+                         f"{newest!r}; pass {family[1]!r} for the newest version, or install "
                          f"the mpe2 release that has {name!r}")
     raise ValueError(f"unknown env id {env_id!r}: use one of {', '.join(FAMILIES)}; "
                      f"mpe2 modules: {', '.join(modules)}")
