@@ -425,23 +425,72 @@ def build(spec: TrainSpec, config: dict[str, Any]) -> tuple[BaseAlgorithm, Any]:
     return model, env
 
 
-@functools.lru_cache(maxsize=1)
-def source_commit() -> str | None:
-    """The git commit of this package's source tree when it is a checkout (``+dirty`` with uncommitted
-    changes), recorded in results.json. Read once per process, at the first run: the code a long worker
-    runs is what it imported then, whatever is committed while it trains."""
+_SOURCE_DIRS = ("sb3_magac", "wrappers", "zoo")  # the package's folders in a checkout (setup.cfg's package_dir)
+
+
+def checkout_commit(root: Path) -> str | None:
+    """``git rev-parse --short HEAD`` of the checkout that tracks the package's folders under ``root``, with
+    ``+dirty`` when they have uncommitted changes; None when git does not track them there (a wheel unpacked
+    into a venv that lies inside some other checkout is not that checkout's code)."""
     import subprocess
 
-    root = Path(__file__).resolve().parent
+    paths = [d for d in _SOURCE_DIRS if (root / d).is_dir()]
+    if not paths:
+        return None
+
+    def git(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(["git", *args], cwd=root, text=True, capture_output=True, timeout=5)
+
     try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, text=True, capture_output=True,
-                             timeout=5)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--", "."], cwd=root, text=True,
-                               capture_output=True, timeout=5).stdout.strip()
+        if git("ls-files", "--error-unmatch", "--", f"{paths[0]}/__init__.py").returncode != 0:
+            return None
+        head = git("rev-parse", "--short", "HEAD")
+        dirty = git("status", "--porcelain", "--", *paths).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return None
-    commit = out.stdout.strip() if out.returncode == 0 else ""
+    commit = head.stdout.strip() if head.returncode == 0 else ""
     return (commit + ("+dirty" if dirty else "")) or None
+
+
+def installed_commit(direct_url: dict[str, Any] | None) -> str | None:
+    """The commit a non-editable install came from, from pip's PEP 610 record (``direct_url.json``): the
+    ``vcs_info`` commit of a ``pip install git+...``, or the current HEAD of the local checkout it was built
+    from (``pip install /path/to/sb3-magac``; that checkout may have moved on since, so a run's record names
+    it as ``<commit> (from <path>)``). None for an install from an index or an archive."""
+    if not direct_url:
+        return None
+    vcs = direct_url.get("vcs_info") or {}
+    if vcs.get("commit_id"):
+        return str(vcs["commit_id"])
+    from urllib.parse import unquote, urlparse
+
+    url = urlparse(str(direct_url.get("url", "")))
+    if url.scheme != "file":
+        return None
+    src = Path(unquote(url.path))
+    commit = checkout_commit(src) if src.is_dir() else None
+    return f"{commit} (from {src})" if commit else None
+
+
+@functools.lru_cache(maxsize=1)
+def source_commit() -> str | None:
+    """The commit of the code this process runs, recorded in results.json: the checkout's when the package is
+    one (an editable install; ``+dirty`` with uncommitted changes), else the one pip recorded for the install
+    (:func:`installed_commit`), else None. Read once per process, at the first run: the code a long worker
+    runs is what it imported then, whatever is committed while it trains."""
+    from importlib import metadata
+
+    commit = checkout_commit(Path(__file__).resolve().parents[1])
+    if commit is None:
+        try:
+            record = metadata.distribution("sb3-magac").read_text("direct_url.json")
+        except metadata.PackageNotFoundError:
+            record = None
+        try:
+            commit = installed_commit(json.loads(record) if record else None)
+        except (ValueError, AttributeError):  # a malformed record: no provenance rather than a failed run
+            commit = None
+    return commit
 
 
 def _write_yaml(path: Path, data: Any) -> None:

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 import yaml
 
+from sb3_magac.experiment import checkout_commit, installed_commit
 from sb3_magac.hyperparams import ALGOS, hyperparams_for, load_zoo, merge, zoo_algos
 
 SCRIPT = Path(sys.executable).with_name("sb3-magac")
@@ -60,6 +61,35 @@ def test_train_writes_rl_zoo_layout(trained: Path) -> None:
         assert re.fullmatch(r"[0-9a-f]{7,40}(\+dirty)?", res["commit"] or ""), res["commit"]
     assert "sb3-magac train --env cover-3" in (run / "command.txt").read_text()
     assert yaml.safe_load((run / "args.yml").read_text())["seed"] == 3
+
+
+def test_results_name_the_commit_of_a_checkout_or_of_the_install(tmp_path: Path) -> None:
+    """results.json's ``commit``: a checkout's HEAD (``+dirty`` with changes); for a non-editable install,
+    pip's PEP 610 record; never the HEAD of an unrelated checkout that a venv happens to lie in."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
+                              capture_output=True, text=True).stdout.strip()
+
+    for pkg in ("sb3_magac", "venv/site-packages/sb3_magac"):
+        (tmp_path / pkg).mkdir(parents=True)
+        (tmp_path / pkg / "__init__.py").write_text("")
+    (tmp_path / ".gitignore").write_text("venv/\n")
+    assert checkout_commit(tmp_path) is None  # not a git checkout yet
+    git("init", "-q")
+    assert checkout_commit(tmp_path) is None  # a checkout that does not track the package
+    git("add", ".")
+    git("commit", "-qm", "code")
+    head = git("rev-parse", "--short", "HEAD")
+    assert re.fullmatch(r"[0-9a-f]{7,40}", head) and checkout_commit(tmp_path) == head
+    assert checkout_commit(tmp_path / "venv" / "site-packages") is None  # ignored: not this checkout's code
+    (tmp_path / "sb3_magac" / "__init__.py").write_text("x = 1\n")
+    assert checkout_commit(tmp_path) == head + "+dirty"
+    assert installed_commit({"url": tmp_path.as_uri(), "dir_info": {}}) == f"{head}+dirty (from {tmp_path})"
+    sha = "0123456789abcdef0123456789abcdef01234567"
+    assert installed_commit({"url": "https://github.com/o/r", "vcs_info": {"vcs": "git", "commit_id": sha}}) == sha
+    assert installed_commit({"url": "https://example.org/sb3_magac-0.1.0.whl", "archive_info": {}}) is None
+    assert installed_commit({"url": (tmp_path / "gone").as_uri(), "dir_info": {}}) is None
+    assert installed_commit(None) is None
 
 
 def test_config_is_the_zoo_entry_plus_overrides(trained: Path) -> None:
