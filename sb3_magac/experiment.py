@@ -11,8 +11,9 @@ A run lives in ``<log_folder>/<algo>/<env_id>_<exp_id>/``::
     monitor.csv             every training episode: score r, length l, seconds t, env_steps
     config.yml              the zoo entry actually used (the YAML entry plus overrides)
     args.yml, command.txt   the parsed arguments and the command line
-    results.json            the final score (whole episodes, 95% CI), budget and wall time (a resumed
-                            run's counts its earlier segments, up to the checkpoint it resumed from)
+    results.json            the final score (whole episodes, 95% CI), budget, wall time (a resumed
+                            run's counts its earlier segments, up to the checkpoint it resumed from) and
+                            the commit of the code (:func:`source_commit`)
     tensorboard_1/          tensorboard events (when tensorboard is installed)
 
 Every zip and pickle is written to a temporary name and renamed, so an interrupted run never leaves a
