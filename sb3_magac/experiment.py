@@ -457,11 +457,11 @@ def installed_commit(direct_url: dict[str, Any] | None) -> str | None:
     """The commit a non-editable install came from, from pip's PEP 610 record (``direct_url.json``): the
     ``vcs_info`` commit of a ``pip install git+...``, or the current HEAD of the local checkout it was built
     from (``pip install /path/to/sb3-magac``; that checkout may have moved on since, so a run's record names
-    it as ``<commit> (from <path>)``). None for an install from an index or an archive."""
-    if not direct_url:
+    it as ``<commit> (from <path>)``). None for an install from an index or an archive, or no record."""
+    if not isinstance(direct_url, dict):
         return None
-    vcs = direct_url.get("vcs_info") or {}
-    if vcs.get("commit_id"):
+    vcs = direct_url.get("vcs_info")
+    if isinstance(vcs, dict) and vcs.get("commit_id"):
         return str(vcs["commit_id"])
     from urllib.parse import unquote, urlparse
 
@@ -482,16 +482,13 @@ def source_commit() -> str | None:
     from importlib import metadata
 
     commit = checkout_commit(Path(__file__).resolve().parents[1])
-    if commit is None:
-        try:
-            record = metadata.distribution("sb3-magac").read_text("direct_url.json")
-        except metadata.PackageNotFoundError:
-            record = None
-        try:
-            commit = installed_commit(json.loads(record) if record else None)
-        except (ValueError, AttributeError):  # a malformed record: no provenance rather than a failed run
-            commit = None
-    return commit
+    if commit is not None:
+        return commit
+    try:
+        record = json.loads(metadata.distribution("sb3-magac").read_text("direct_url.json") or "null")
+    except (metadata.PackageNotFoundError, ValueError):  # not installed, or a malformed record: no provenance
+        return None
+    return installed_commit(record)
 
 
 def _write_yaml(path: Path, data: Any) -> None:
