@@ -8,7 +8,8 @@ WAITING -> RUNNING) until none is left. Trials send heartbeats: the run of a wor
 failed and re-queued once its heartbeat is stale, and the next worker resumes it from its last checkpoint
 (model and replay buffer) in the same run folder. A run whose ``results.json`` exists is never trained
 again, so a worker killed after finishing does not double-count it, and re-running the command skips
-finished runs. The table keeps one result per run key.
+finished runs. ``--withdraw`` takes queued runs off the queue (``withdraw``). The table keeps one result per
+run key.
 
 Runs live in rl-zoo's layout at ``<log_folder>/<algo>/<env>_<seed + 1>/``; ``<log_folder>/benchmark.md`` /
 ``.csv`` hold Table 2 (mean final score over seeds, 95% CI over seeds, each seed scored on ``--eval-episodes``
@@ -163,6 +164,40 @@ def enqueue(study: Any, spec: BenchmarkSpec) -> int:
     return added
 
 
+def open_queue(spec: BenchmarkSpec) -> tuple[str, Any]:
+    """The storage URL and the study of this benchmark's queue (created when absent)."""
+    storage = spec.storage or default_storage(spec.log_folder)
+    return storage, make_study(storage, spec.study_name, sampler="random", pruner="none", heartbeat=spec.heartbeat)
+
+
+def withdraw(study: Any, spec: BenchmarkSpec) -> tuple[list[str], list[str]]:
+    """Take the grid's queued (WAITING) runs off the queue; the withdrawn keys, and those of the grid that
+    are running (left alone: stop their workers to stop them; they resume from their checkpoints later).
+
+    A withdrawn run becomes a FAIL trial with the ``withdrawn`` user attribute, so a later ``benchmark``
+    whose grid holds it queues it again (as any failed run). The attribute is set first: a worker that
+    pops the trial in the instant before its state changes sees it and skips the run (``work``).
+    """
+    states = _optuna().trial.TrialState
+    grid = {run_key(a, e, s) for s in spec.seeds for e in spec.envs for a in spec.algos}
+    withdrawn, running = [], []
+    # optuna has no public verb that changes a trial it did not hand out: use the study's storage directly
+    for trial in study.get_trials(deepcopy=False, states=(states.WAITING, states.RUNNING)):
+        key = trial.user_attrs.get("run")
+        if key not in grid:
+            continue
+        if trial.state == states.RUNNING:
+            running.append(key)
+            continue
+        study._storage.set_trial_user_attr(trial._trial_id, "withdrawn", True)
+        if study._storage.get_trial(trial._trial_id).state == states.WAITING:
+            study._storage.set_trial_state_values(trial._trial_id, states.FAIL)
+            withdrawn.append(key)
+        else:  # a worker popped it meanwhile: it skips the run (see ``work``)
+            running.append(key)
+    return sorted(withdrawn), sorted(running)
+
+
 def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
     """Pop and run queued grid points until none is waiting or running (or ``spec.max_runs`` are done); how
     many this worker ran, and how many of those failed.
@@ -180,6 +215,8 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
             trial.set_user_attr("empty", True)
             raise optuna.TrialPruned("no queued run left")
         key = trial.user_attrs["run"]
+        if trial.user_attrs.get("withdrawn"):  # popped as ``withdraw`` took it off the queue
+            raise optuna.TrialPruned(f"run {key} was withdrawn")
         trial.set_user_attr("worker", f"{os.uname().nodename}:{os.getpid()}")
         algo, env_id, seed = parse_key(key)
         try:
@@ -354,14 +391,14 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     table (a table of the new grid would replace the one of a wider grid in the same folder)."""
     for algo in spec.algos:
         algo_class(algo)
-    storage = spec.storage or default_storage(spec.log_folder)
     if report_only:
-        out: dict[str, Any] = {"storage": storage, "added": 0, "ran": 0, "failed": 0, "failed_workers": 0}
+        out: dict[str, Any] = {"storage": spec.storage or default_storage(spec.log_folder), "added": 0, "ran": 0,
+                               "failed": 0, "failed_workers": 0}
         out["table"], out["csv"], out["figures"] = write_tables(spec)
         if spec.transfer:
             out["transfer"], out["transfer_csv"] = write_transfer(spec)
         return out
-    study = make_study(storage, spec.study_name, sampler="random", pruner="none", heartbeat=spec.heartbeat)
+    storage, study = open_queue(spec)
     added = 0 if worker_only else enqueue(study, spec)
     children = [subprocess.Popen(worker_argv) for _ in range(workers - 1)] if worker_argv else []
     try:

@@ -247,7 +247,7 @@ def _budget(text: str) -> int:
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """The grid of algorithms x env ids x seeds, from a shared queue; then Table 2 and the figures."""
-    from .benchmark import BenchmarkSpec, benchmark, transfer_spec
+    from .benchmark import BenchmarkSpec, benchmark, open_queue, transfer_spec, withdraw
 
     _threads(args.threads)
     envs = args.envs or ["cover-3", "formation-3", "tag-3v1"]
@@ -259,6 +259,14 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
                          env_kwargs=parse_overrides(args.env_kwargs, "--env-kwargs"), device=args.device)
     if args.transfer:
         spec = transfer_spec(spec, args.envs)
+    if args.withdraw:
+        storage, study = open_queue(spec)
+        withdrawn, running = withdraw(study, spec)
+        print(f"benchmark on {storage}: {len(withdrawn)} queued runs withdrawn"
+              + "".join(f"\n  withdrawn: {key}" for key in withdrawn)
+              + "".join(f"\n  running, left alone (stop its worker to stop it): {key}" for key in running)
+              + ("\na later benchmark whose grid holds a withdrawn run queues it again" if withdrawn else ""))
+        return 0
     worker_argv = None
     if args.workers > 1:
         argv = list(sys.argv[1:])
@@ -410,6 +418,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--worker", action="store_true", help="only work on the queue (another machine)")
     bench.add_argument("--max-runs", type=_positive, help="each worker stops after this many runs (between runs)")
     bench.add_argument("--report", action="store_true", help="only write the tables from the finished runs")
+    bench.add_argument("--withdraw", action="store_true",
+                       help="take the grid's queued runs off the queue (running ones are left alone)")
     bench.add_argument("--transfer", action="store_true",
                        help="MAGAC on cover/formation-{3,5,10} with fixed-size observations; the N=3 models "
                             "run untouched at every N (logs in <log_folder>/transfer)")

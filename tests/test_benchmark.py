@@ -78,6 +78,31 @@ def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
     assert "| cover-3 | sac |" in (tmp_path / "bm" / "benchmark.md").read_text()
 
 
+def test_withdraw_takes_queued_runs_off_the_queue_until_queued_again(tmp_path: Path) -> None:
+    from sb3_magac.benchmark import BenchmarkSpec, enqueue, open_queue, work
+
+    queued = bench(tmp_path, "--algos", *ALGOS, "--budget", "12", "--workers", "0")
+    assert queued.returncode == 0 and "4 runs queued now" in queued.stdout, queued.stderr
+    out = bench(tmp_path, "--algos", *ALGOS, "--budget", "12", "--withdraw", "--seeds", "1")  # the last --seeds wins
+    assert out.returncode == 0, out.stderr
+    assert "2 queued runs withdrawn" in out.stdout and "withdrawn: magac|cover-3|1" in out.stdout
+    states = {t.user_attrs["run"]: (t.state.name, t.user_attrs.get("withdrawn")) for t in _trials(tmp_path)}
+    assert states == {"magac|cover-3|0": ("WAITING", None), "masac|cover-3|0": ("WAITING", None),
+                      "magac|cover-3|1": ("FAIL", True), "masac|cover-3|1": ("FAIL", True)}
+
+    spec = BenchmarkSpec(algos=ALGOS, envs=["cover-3"], seeds=[0], episodes=12, log_folder=tmp_path / "bm")
+    storage, study = open_queue(spec)
+    for trial in study.get_trials(deepcopy=False):  # as if a worker popped them while they were withdrawn
+        if trial.state.name == "WAITING":
+            study._storage.set_trial_user_attr(trial._trial_id, "withdrawn", True)
+    assert work(spec, study, poll=0.1) == (2, 0)  # both popped and skipped, untrained
+    assert not list((tmp_path / "bm").glob("*/cover-3_*")) and not (tmp_path / "bm" / "benchmark.md").exists()
+    assert sorted(t.state.name for t in study.get_trials()) == ["FAIL", "FAIL", "PRUNED", "PRUNED"]
+    assert enqueue(study, BenchmarkSpec(algos=ALGOS, envs=["cover-3"], seeds=[1])) == 2  # queued again
+    again = bench(tmp_path, "--algos", *ALGOS, "--budget", "12", "--withdraw")
+    assert "2 queued runs withdrawn" in again.stdout, again.stderr  # seed 0's pruned runs are not queued
+
+
 def test_a_killed_worker_is_resumed_from_its_checkpoint(tmp_path: Path) -> None:
     args = ["benchmark", "--algos", "magac", "--envs", "cover-3", "--seeds", "0", "--budget", "40",
             "--eval-episodes", "10", "--curve-evals", "4", "--curve-episodes", "5", "--checkpoints", "4", "-f", "bm",
