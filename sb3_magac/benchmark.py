@@ -173,12 +173,16 @@ def open_queue(spec: BenchmarkSpec) -> tuple[str, Any]:
 def withdraw(study: Any, spec: BenchmarkSpec) -> tuple[list[str], list[str]]:
     """Take the grid's queued (WAITING) runs off the queue; the withdrawn keys, and those of the grid that
     are running (left alone: stop their workers to stop them; they resume from their checkpoints later).
+    The run of a worker that died (stale heartbeat) is re-queued first, and so withdrawn too.
 
     A withdrawn run becomes a FAIL trial with the ``withdrawn`` user attribute, so a later ``benchmark``
     whose grid holds it queues it again (as any failed run). The attribute is set first: a worker that
     pops the trial in the instant before its state changes sees it and skips the run (``work``).
     """
-    states = _optuna().trial.TrialState
+    optuna = _optuna()
+    states = optuna.trial.TrialState
+    with heartbeat_api():
+        optuna.storages.fail_stale_trials(study)  # a dead worker's run is queued again: withdrawn below
     grid = {run_key(a, e, s) for s in spec.seeds for e in spec.envs for a in spec.algos}
     withdrawn, running = [], []
     # optuna has no public verb that changes a trial it did not hand out: use the study's storage directly

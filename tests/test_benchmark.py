@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -101,6 +102,21 @@ def test_withdraw_takes_queued_runs_off_the_queue_until_queued_again(tmp_path: P
     assert enqueue(study, BenchmarkSpec(algos=ALGOS, envs=["cover-3"], seeds=[1])) == 2  # queued again
     again = bench(tmp_path, "--algos", *ALGOS, "--budget", "12", "--withdraw")
     assert "2 queued runs withdrawn" in again.stdout, again.stderr  # seed 0's pruned runs are not queued
+
+
+def test_withdraw_also_takes_the_run_of_a_dead_worker(tmp_path: Path) -> None:
+    from sb3_magac.benchmark import BenchmarkSpec, enqueue, open_queue, withdraw
+
+    spec = BenchmarkSpec(algos=["magac"], envs=["cover-3"], seeds=[0, 1], log_folder=tmp_path, heartbeat=1)
+    _, study = open_queue(spec)
+    assert enqueue(study, spec) == 2
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # optuna: heartbeats are meant for optimize (here: a worker, by hand)
+        trial = study.ask()  # a worker took seed 0, beat once and died
+    study._storage.record_heartbeat(trial._trial_id)
+    time.sleep(6)
+    assert withdraw(study, spec) == (["magac|cover-3|0", "magac|cover-3|1"], [])
+    assert sorted(t.state.name for t in study.get_trials()) == ["FAIL", "FAIL", "FAIL"]  # dead, withdrawn x2
 
 
 def test_a_killed_worker_is_resumed_from_its_checkpoint(tmp_path: Path) -> None:
