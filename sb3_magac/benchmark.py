@@ -164,10 +164,21 @@ def enqueue(study: Any, spec: BenchmarkSpec) -> int:
     return added
 
 
+def queue_url(spec: BenchmarkSpec) -> str:
+    """The storage URL of this benchmark's queue (``--storage``, default: SQLite in the logs folder)."""
+    return spec.storage or default_storage(spec.log_folder)
+
+
 def open_queue(spec: BenchmarkSpec) -> tuple[str, Any]:
     """The storage URL and the study of this benchmark's queue (created when absent)."""
-    storage = spec.storage or default_storage(spec.log_folder)
+    storage = queue_url(spec)
     return storage, make_study(storage, spec.study_name, sampler="random", pruner="none", heartbeat=spec.heartbeat)
+
+
+def requeue_dead(study: Any) -> None:
+    """Fail the trials of workers whose heartbeat went stale; the retry callback queues their runs again."""
+    with heartbeat_api():
+        _optuna().storages.fail_stale_trials(study)
 
 
 def withdraw(study: Any, spec: BenchmarkSpec) -> tuple[list[str], list[str]]:
@@ -179,10 +190,8 @@ def withdraw(study: Any, spec: BenchmarkSpec) -> tuple[list[str], list[str]]:
     whose grid holds it queues it again (as any failed run). The attribute is set first: a worker that
     pops the trial in the instant before its state changes sees it and skips the run (``work``).
     """
-    optuna = _optuna()
-    states = optuna.trial.TrialState
-    with heartbeat_api():
-        optuna.storages.fail_stale_trials(study)  # a dead worker's run is queued again: withdrawn below
+    states = _optuna().trial.TrialState
+    requeue_dead(study)  # a dead worker's run is queued again: withdrawn below
     grid = {run_key(a, e, s) for s in spec.seeds for e in spec.envs for a in spec.algos}
     withdrawn, running = [], []
     # optuna has no public verb that changes a trial it did not hand out: use the study's storage directly
@@ -233,8 +242,7 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
     states = optuna.trial.TrialState
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     while spec.max_runs is None or ran < spec.max_runs:
-        with heartbeat_api():
-            optuna.storages.fail_stale_trials(study)  # re-queues the runs of dead workers (heartbeat)
+        requeue_dead(study)
         waiting = study.get_trials(deepcopy=False, states=(states.WAITING,))
         if waiting:
             study.optimize(objective, n_trials=1, catch=(ValueError, RuntimeError))
@@ -396,8 +404,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     for algo in spec.algos:
         algo_class(algo)
     if report_only:
-        out: dict[str, Any] = {"storage": spec.storage or default_storage(spec.log_folder), "added": 0, "ran": 0,
-                               "failed": 0, "failed_workers": 0}
+        out: dict[str, Any] = {"storage": queue_url(spec), "added": 0, "ran": 0, "failed": 0, "failed_workers": 0}
         out["table"], out["csv"], out["figures"] = write_tables(spec)
         if spec.transfer:
             out["transfer"], out["transfer_csv"] = write_transfer(spec)
