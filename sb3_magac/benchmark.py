@@ -141,6 +141,7 @@ def train_one(spec: BenchmarkSpec, algo: str, env_id: str, seed: int) -> dict[st
                       eval_episodes=spec.curve_episodes, final_episodes=spec.eval_episodes,
                       save_freq=max(1, total // spec.checkpoints), save_replay_buffer=True, keep_checkpoints=1,
                       tensorboard_log=None, device=spec.device, trained_agent=resume[-1][1] if resume else None,
+                      total_timesteps=total,
                       argv=["sb3-magac", "benchmark", f"run {run_key(algo, env_id, seed)}"], verbose=1)
     if params["n_timesteps"] <= 0:  # the last checkpoint is the end: score it
         train.params["n_timesteps"] = 1

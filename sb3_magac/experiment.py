@@ -9,7 +9,8 @@ A run lives in ``<log_folder>/<algo>/<env_id>_<exp_id>/``::
                             ``rl_model_<T>_steps.time.json``: the training seconds up to it)
     evaluations.npz         timesteps, env_steps, results (n_evals, n_episodes), ep_lengths (as SB3's)
     monitor.csv             every training episode: score r, length l, seconds t, env_steps
-    config.yml              the zoo entry actually used (the YAML entry plus overrides)
+    config.yml              the zoo entry actually used (the YAML entry plus overrides; a resumed
+                            benchmark run: its whole budget as n_timesteps)
     args.yml, command.txt   the parsed arguments and the command line
     results.json            the final score (whole episodes, 95% CI), budget, wall time (a resumed
                             run's counts its earlier segments, up to the checkpoint it resumed from) and
@@ -344,6 +345,7 @@ class TrainSpec:
     device: str = "auto"
     progress_bar: bool = False
     trained_agent: Path | None = None  # -i: continue this zip
+    total_timesteps: int | None = None  # a resumed segment of a longer run: config.yml records this budget
     verbose: int = 1
     argv: list[str] | None = None
     args: dict[str, Any] | None = None
@@ -512,7 +514,9 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
     run_dir = run_dir or new_run_dir(spec.log_folder, spec.algo, spec.env_id)
     model.tensorboard_log = _tensorboard(spec, run_dir)
     n_agents = int(env.num_agents)
-    _write_yaml(run_dir / "config.yml", config)
+    # a resumed benchmark run records its whole budget, not the rest it trains now (that is in params)
+    _write_yaml(run_dir / "config.yml", config if spec.total_timesteps is None
+                else {**config, "n_timesteps": spec.total_timesteps})
     if spec.args is not None:
         _write_yaml(run_dir / "args.yml", spec.args)
     (run_dir / "command.txt").write_text(shlex.join(spec.argv if spec.argv is not None else sys.argv) + "\n")

@@ -12,6 +12,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from sb3_magac.experiment import checkpoint_wall_time
 
@@ -147,6 +148,7 @@ def test_a_killed_worker_is_resumed_from_its_checkpoint(tmp_path: Path) -> None:
     info = json.loads((run / "results.json").read_text())
     assert 1e4 < info["wall_time_s"] < 1e4 + resumed_for  # the wall time counts both segments
     assert info["timesteps"] == 40 * 25 * 3  # the whole budget, not the budget again after the checkpoint
+    assert yaml.safe_load((run / "config.yml").read_text())["n_timesteps"] == 40 * 25 * 3  # and what it records
     timesteps = np.load(run / "evaluations.npz")["timesteps"].tolist()
     assert timesteps[:len(evals_before)] == evals_before and timesteps[-1] == 40 * 25 * 3
     assert killed_at < 40 * 25 * 3
