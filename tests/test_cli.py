@@ -186,7 +186,7 @@ def test_magac_dd_entries_are_magacs_plus_the_dual_critic() -> None:
     assert set(magac) == set(dd)
     for env_id in magac:
         a, b = hyperparams_for("magac", env_id)[0], hyperparams_for("magac-dd", env_id)[0]
-        assert b.pop("dual_critic") is True and 0 < b.pop("decay") < 1, env_id
+        assert b.pop("dual_critic") is True and 0 < b.pop("decay") <= 1, env_id
         assert a == b, env_id
 
 

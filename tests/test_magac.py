@@ -165,9 +165,10 @@ def test_env_without_layout_is_refused(maker: str) -> None:
         MAGAC("GraphPolicy", env)
 
 
-@pytest.mark.parametrize("dual", [True, False])
-def test_train_losses_are_the_papers_equations(dual: bool) -> None:
-    model = small_model(dual_critic=dual, ent_coef=0.05, gamma=0.9)
+@pytest.mark.parametrize(("dual", "decay"), [(True, 0.999), (False, 0.999), (True, 1.0)])
+def test_train_losses_are_the_papers_equations(dual: bool, decay: float) -> None:
+    """One update against eqs. 9-16 written out; ``decay=1`` (w1 = 0) takes the path that skips Q_g in eq. 11."""
+    model = small_model(dual_critic=dual, ent_coef=0.05, gamma=0.9, decay=decay)
     model.learn(110)  # sets up the logger; learning_starts=100 -> at most a few updates
     data = fixed_batch(model)
     model.replay_buffer.sample = lambda *a, **k: data  # type: ignore[method-assign]
@@ -199,6 +200,12 @@ def test_train_losses_are_the_papers_equations(dual: bool) -> None:
     assert logged["train/actor_loss"] == pytest.approx(want_actor.item(), rel=1e-5, abs=1e-6)
     if dual:
         assert logged["train/local_critic_loss"] == pytest.approx(want_i.item(), rel=1e-5)
+
+
+@pytest.mark.parametrize("decay", [0.0, -0.5, 1.5])
+def test_decay_outside_0_1_is_refused(decay: float) -> None:
+    with pytest.raises(ValueError, match=r"decay must be in \(0, 1\]"):
+        small_model(dual_critic=True, decay=decay)
 
 
 def test_local_weight_follows_eq12_and_plain_magac_leaves_local_critic_alone() -> None:

@@ -68,9 +68,17 @@ tag-3v1: &tag3v1
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0}
 
 # MAGAC's tag-6v2 entry (zoo/magac.yml: its tuned tag-3v1 entry at 6 learning predators) with the dual
-#   critic, i.e. the tag-3v1 entry above. Table 1 was this id's entry until session 10.
-# At 1000 episodes, 3 seeds (sb3-magac benchmark --budget 1000, session 10; docs/results.md): MAGAC-DD 172.30 +- 24.28,
-#   MAAC 183.12 +- 71.65 (first), SAC 154.76.
+#   critic, and w2 never decays (decay 1.0): the actor follows the local critic, which learns each
+#   predator's own contacts (+10 each), while the global critic still learns the team reward and trains
+#   the critics' shared encoder. Table 1 was this id's entry until session 10, the tag-3v1 entry above
+#   (decay 0.999) until session 16.
+# At 3000 episodes (sb3-magac benchmark --budget 3000, docs/results.md, session 16): this entry 768.84,
+#   745.02 (seeds 0, 1); with decay 0.999 186.36 +- 9.85 (3 seeds, session 12), and no change of any
+#   other setting in sessions 13-15 (fifteen entries) beat that by more than noise; MAAC 236.12 +- 21.63.
+#   On session 15's entry M (+ detach_others, encoder_mode separate, net_arch [128]): decay 1.0 836.88,
+#   decay 0.9999 (w2 about 0.02 at the end) 216.06, decay 0.999 212.64 (seed 0): following the global
+#   critic (the team reward) is what held the predators back here.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
+  decay: 1.0

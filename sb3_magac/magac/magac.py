@@ -28,8 +28,11 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
     :param ent_coef: the temperature alpha (the paper: 0.02), or ``"auto"`` / ``"auto_0.1"`` to learn it
         towards ``target_entropy`` (``"auto"``: minus the action size).
     :param dual_critic: MAGAC-DD: also train the local critic on individual rewards and mix it in.
-    :param decay: eq. 12's factor, ``w2 <- w2 * decay`` per gradient step. The paper's Table 1 says
-        "decay 0.001"; read here as ``1 - decay`` (w2 *= 0.999), see REFERENCE.md.
+    :param decay: eq. 12's factor, ``w2 <- w2 * decay`` per gradient step, in ``(0, 1]``. The paper's Table 1
+        says "decay 0.001"; read here as ``1 - decay`` (w2 *= 0.999), see REFERENCE.md. ``decay=1`` keeps
+        ``w2 = 1``: the actor follows the local critic (individual rewards) alone, while the global critic is
+        still trained on the team reward and, through the shared critic encoder, shapes the features the
+        local critic reads (zoo/magac-dd.yml's tag-6v2 entry; docs/results.md, session 16).
     :param detach_others: the actor loss's ``Q_g(s_i, a)`` reads the other agents' actions detached, so agent
         i's policy gradient comes from its own ``Q_g(s_i, a)`` only (MAAC's rule). Default ``False``: eq. 9's
         gradient through every ``Q_g(s_j, a)`` that ``a_i`` enters.
@@ -51,6 +54,9 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                  seed: int | None = None, device: th.device | str = "auto", _init_setup_model: bool = True) -> None:
         if global_reward not in GLOBAL_REWARDS:
             raise ValueError(f"unknown global_reward {global_reward!r}; use one of {GLOBAL_REWARDS}")
+        if not 0.0 < decay <= 1.0:
+            raise ValueError(f"decay must be in (0, 1] (eq. 12: w2 <- w2 * decay per gradient step), got {decay}; "
+                             "1 keeps w2 = 1, 0.999 is the paper's")
         self.ent_coef, self.target_entropy = ent_coef, target_entropy
         self.dual_critic, self.decay, self.global_reward = dual_critic, decay, global_reward
         self.detach_others = detach_others
@@ -113,8 +119,10 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
             # eqs. 9-11: actor loss = alpha log pi(a_i|s_i) - (w1 Q_g(s_i, a) + w2 Q_i(s_i, a_i)), a ~ pi
             s_c = s.detach()
             with p.frozen_critics():  # the gradient flows through the actions only
-                q_g = p.global_critic(s_c, a_pi, detach_others=self.detach_others)
-                q_pi = self.global_weight * q_g.min(dim=0).values  # (B, N)
+                q_pi = th.zeros_like(log_pi)  # (B, N)
+                if self.global_weight > 0.0:  # w1 = 0 (w2 = 1: decay 1, or the first step) drops Q_g from eq. 11
+                    q_g = p.global_critic(s_c, a_pi, detach_others=self.detach_others)
+                    q_pi = self.global_weight * q_g.min(dim=0).values
                 if self.dual_critic:
                     q_pi = q_pi + self.local_weight * p.local_critic(s_c, a_pi).min(dim=0).values
                 actor_loss = (alpha * log_pi - q_pi).mean()
