@@ -513,6 +513,32 @@ def test_tag_layout_learning_prey_is_padded() -> None:
     venv.close()
 
 
+@pytest.mark.parametrize("reward", ["individual", "team"])
+def test_learning_reward_option_changes_the_reward_not_the_score(reward: str) -> None:
+    """``reward=`` picks what the VecEnv returns; the trajectories and the episode scores stay the default's."""
+    default, other = make_vec_env("tag-3v1", n_envs=2, seed=4), make_vec_env("tag-3v1", n_envs=2, seed=4, reward=reward)
+    np.testing.assert_array_equal(default.reset(), other.reset())
+    n_contacts, n_ends = 0, 0
+    for act in random_actions(3 * EPISODE, 6, seed=6):
+        obs_d, rew_d, done_d, infos_d = default.step(act)
+        obs_o, rew_o, done_o, infos_o = other.step(act)
+        np.testing.assert_array_equal(obs_d, obs_o)
+        np.testing.assert_array_equal(done_d, done_o)
+        want = np.array([i[f"{reward}_reward"] for i in infos_o], dtype=np.float32)
+        np.testing.assert_array_equal(rew_o, want)
+        np.testing.assert_array_equal(rew_d, [i["score"] for i in infos_d])
+        n_contacts += int(np.sum(want != 0))
+        for d, o in zip(infos_d, infos_o):
+            if "episode" in d:
+                n_ends += 1
+                assert o["episode"]["r"] == d["episode"]["r"]
+    assert n_ends == 3 * 6 and n_contacts > 0  # the comparison saw episode ends and nonzero rewards
+    with pytest.raises(ValueError, match=r"unknown reward 'bonus'; use one of \('score', 'individual', 'team'\)"):
+        make_vec_env("cover-3", reward="bonus")
+    default.close()
+    other.close()
+
+
 # ----- 8. subprocess mode --------------------------------------------------------------------------------
 
 

@@ -45,6 +45,7 @@ class Split(NamedTuple):
 
 
 SplitFn = Callable[[ParallelEnv, list[str], dict[str, float]], Split]
+LEARNING_REWARDS = ("score", "individual", "team")
 
 
 def _agent(world: Any, name: str) -> Any:
@@ -92,15 +93,22 @@ def split_tag(env: ParallelEnv, agents: list[str], rewards: dict[str, float]) ->
 
 class RewardSplit(BaseParallelWrapper):
     """Adds ``team_reward``, ``individual_reward``, ``score`` and ``env_reward`` (mpe2's own reward) to
-    each agent's info. The reward it returns is the agent's learning reward: its per-step ``score``
-    (team + individual on cover), or, for agents that do not score (a learning prey), its mpe2 reward.
+    each agent's info. The reward it returns is the agent's learning reward: by default its per-step
+    ``score`` (team + individual on cover), or, for agents that do not score (a learning prey), its mpe2
+    reward. The episode score (``episode.r``) is summed from ``score`` whatever the learning reward.
 
     :param agent_obs_dims: unpadded observation size per agent (read by ``MultiAgentVecEnv``).
+    :param reward: the learning reward, one of ``LEARNING_REWARDS``: ``"score"`` (default), or the
+        ``"individual"`` / ``"team"`` reward of the split (what MAGAC's local / global critic learns), so
+        a single-critic learner (SAC, MAAC, MASAC, MADDPG) can be given the same signal.
     """
 
-    def __init__(self, env: ParallelEnv, split: SplitFn, agent_obs_dims: dict[str, int]) -> None:
+    def __init__(self, env: ParallelEnv, split: SplitFn, agent_obs_dims: dict[str, int],
+                 reward: str = "score") -> None:
         super().__init__(env)
-        self.split = split
+        if reward not in LEARNING_REWARDS:
+            raise ValueError(f"unknown reward {reward!r}; use one of {LEARNING_REWARDS}")
+        self.split, self.reward = split, reward
         self.agent_obs_dims = dict(agent_obs_dims)
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -109,7 +117,8 @@ class RewardSplit(BaseParallelWrapper):
         for a in rewards:
             infos[a] = {**infos.get(a, {}), "team_reward": split.team[a], "individual_reward": split.individual[a],
                         "score": split.score[a], "env_reward": float(rewards[a])}
-        return obs, split.reward, terms, truncs, infos
+        learning = {"score": split.reward, "individual": split.individual, "team": split.team}[self.reward]
+        return obs, learning, terms, truncs, infos
 
 
 @dataclass(frozen=True)
@@ -121,7 +130,8 @@ class ScenarioSpec:
     split: SplitFn
 
 
-WRAPPER_KWARGS = {"prey": "tag only: 'random' (default), 'flee' or 'learn'"}
+WRAPPER_KWARGS = {"prey": "tag only: 'random' (default), 'flee' or 'learn'",
+                  "reward": "the VecEnv's learning reward: 'score' (default), 'individual' or 'team'"}
 FAMILIES = ("cover-N", "formation-N", "tag-PvQ", "<any mpe2 module or family, e.g. simple_line>")
 
 
@@ -181,7 +191,7 @@ def valid_kwargs(env_id: str) -> list[str]:
     spec = parse_env_id(env_id)
     params = inspect.signature(_env_module(spec).raw_env.__init__).parameters
     own = [k for k in params if k != "self" and (k not in spec.fixed or k == "num_obstacles")]
-    extra = ["prey"] if spec.split is split_tag else []
+    extra = ["prey", "reward"] if spec.split is split_tag else ["reward"]
     return sorted(set(own) | set(extra))
 
 
@@ -194,7 +204,7 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
     if unknown:
         raise ValueError(f"unknown kwarg(s) {unknown} for env {env_id!r}; valid: {', '.join(allowed)}")
     kwargs = {"continuous_actions": True, "max_cycles": 25, **spec.fixed, **env_kwargs}
-    prey = kwargs.pop("prey", "random")
+    prey, reward = kwargs.pop("prey", "random"), kwargs.pop("reward", "score")
     env = _env_module(spec).parallel_env(**kwargs)
     if spec.split is split_tag and prey != "learn":
         if prey not in PREY_POLICIES:
@@ -206,7 +216,7 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
         env = ss.pad_observations_v0(env)
     if len({env.action_space(a).shape for a in env.possible_agents}) > 1:
         env = ss.pad_action_space_v0(env)
-    return RewardSplit(env, spec.split, dims)
+    return RewardSplit(env, spec.split, dims, reward=reward)
 
 
 def make_vec_env(env_id: str, n_envs: int = 1, seed: int | None = None, n_procs: int = 0,
