@@ -54,9 +54,14 @@ formation-10:
   <<: *table1
   n_timesteps: 1250000
 
-# MAGAC's tuned tag-3v1 entry (zoo/magac.yml) with the dual critic. The paper's Table 1 here (the
-# previous entry) did not learn: fifth budget 9.87 (seed 0), full budget 16.5 on 20 episodes at 87.5k
-# env steps when it was stopped (random 13.5; docs/results.md, session 5).
+# MAGAC's tuned tag-3v1 entry (zoo/magac.yml) with the dual critic, and w2 never decays (decay 1.0,
+# session 16): the actor follows the local critic, which learns each predator's own contacts (+10
+# each), while the global critic still learns the team reward and trains the critics' shared encoder.
+# At a fifth of the budget (sb3-magac benchmark --budget 1000, 3 seeds, docs/results.md): this entry
+# 171.71 +- 26.71, with decay 0.999 (the entry of sessions 5-15) 35.58 +- 2.95, MAAC 33.70 +- 14.19. At the
+# paper's budget only decay 0.999 has run (219.07 +- 14.01 over 5 seeds, MAAC 178.96 +- 38.44).
+# The paper's Table 1 here (the entry before session 5) did not learn: fifth budget 9.87 (seed 0),
+# full budget 16.5 on 20 episodes at 87.5k env steps when it was stopped (random 13.5).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
@@ -65,13 +70,12 @@ tag-3v1: &tag3v1
   tau: 0.02
   ent_coef: 0.02
   global_reward: team
+  decay: 1.0
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0}
 
 # MAGAC's tag-6v2 entry (zoo/magac.yml: its tuned tag-3v1 entry at 6 learning predators) with the dual
-#   critic, and w2 never decays (decay 1.0): the actor follows the local critic, which learns each
-#   predator's own contacts (+10 each), while the global critic still learns the team reward and trains
-#   the critics' shared encoder. Table 1 was this id's entry until session 10, the tag-3v1 entry above
-#   (decay 0.999) until session 16.
+#   critic, i.e. the tag-3v1 entry above (decay 1.0 since session 16, 0.999 before). Table 1 was this
+#   id's entry until session 10.
 # At 3000 episodes (sb3-magac benchmark --budget 3000, docs/results.md, session 16): this entry 768.84,
 #   745.02 (seeds 0, 1); with decay 0.999 186.36 +- 9.85 (3 seeds, session 12), and no change of any
 #   other setting in sessions 13-15 (fifteen entries) beat that by more than noise; MAAC 236.12 +- 21.63.
@@ -81,4 +85,3 @@ tag-3v1: &tag3v1
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
-  decay: 1.0

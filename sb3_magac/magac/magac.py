@@ -32,7 +32,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         says "decay 0.001"; read here as ``1 - decay`` (w2 *= 0.999), see REFERENCE.md. ``decay=1`` keeps
         ``w2 = 1``: the actor follows the local critic (individual rewards) alone, while the global critic is
         still trained on the team reward and, through the shared critic encoder, shapes the features the
-        local critic reads (zoo/magac-dd.yml's tag-6v2 entry; docs/results.md, session 16).
+        local critic reads (zoo/magac-dd.yml's tag entries; docs/results.md, session 16).
     :param detach_others: the actor loss's ``Q_g(s_i, a)`` reads the other agents' actions detached, so agent
         i's policy gradient comes from its own ``Q_g(s_i, a)`` only (MAAC's rule). Default ``False``: eq. 9's
         gradient through every ``Q_g(s_j, a)`` that ``a_i`` enters.
