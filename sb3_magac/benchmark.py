@@ -176,6 +176,33 @@ def open_queue(spec: BenchmarkSpec) -> tuple[str, Any]:
     return storage, make_study(storage, spec.study_name, sampler="random", pruner="none", heartbeat=spec.heartbeat)
 
 
+# what a queued run computes besides its key: stored with the queue, so no worker runs a key with others
+RUN_SETTINGS = ("episodes", "eval_episodes", "curve_evals", "curve_episodes", "checkpoints", "env_kwargs", "transfer")
+
+
+def run_settings(spec: BenchmarkSpec) -> dict[str, Any]:
+    """The settings of ``spec`` that change what a queued run computes, as JSON values."""
+    return json.loads(json.dumps({k: getattr(spec, k) for k in RUN_SETTINGS}))
+
+
+def check_run_settings(study: Any, spec: BenchmarkSpec) -> None:
+    """Store ``spec``'s run settings with a queue that has none; refuse a ``spec`` whose settings differ.
+
+    The queue holds run keys (algo, env id, seed) only, and each worker trains with its own command's
+    budget, env kwargs, evaluation and checkpoint settings: a worker started with other flags than the
+    grid's would run the grid's keys with them, into the same folders. This makes that an error."""
+    mine, queued = run_settings(spec), study.user_attrs.get("run_settings")
+    if queued is None:
+        study.set_user_attr("run_settings", mine)
+        return
+    diff = [f"{k}: queued {queued.get(k)!r}, here {mine[k]!r}" for k in mine if queued.get(k) != mine[k]]
+    if diff:
+        raise ValueError(f"study {spec.study_name!r} at {queue_url(spec)} was queued with other run settings "
+                         f"({'; '.join(diff)}): give this command the queue's flags (--budget, --env-kwargs, "
+                         "--eval-episodes, --curve-evals, --curve-episodes, --checkpoints, --transfer), or "
+                         "queue a new grid under another --study-name or -f")
+
+
 def requeue_dead(study: Any) -> None:
     """Fail the trials of workers whose heartbeat went stale; the retry callback queues their runs again."""
     with heartbeat_api():
@@ -411,6 +438,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
             out["transfer"], out["transfer_csv"] = write_transfer(spec)
         return out
     storage, study = open_queue(spec)
+    check_run_settings(study, spec)
     added = 0 if worker_only else enqueue(study, spec)
     children = [subprocess.Popen(worker_argv) for _ in range(workers - 1)] if worker_argv else []
     try:

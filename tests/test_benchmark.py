@@ -105,6 +105,20 @@ def test_withdraw_takes_queued_runs_off_the_queue_until_queued_again(tmp_path: P
     assert "2 queued runs withdrawn" in again.stdout, again.stderr  # seed 0's pruned runs are not queued
 
 
+def test_a_worker_with_other_run_settings_than_the_queue_is_refused(tmp_path: Path) -> None:
+    """The queue stores its budget and env kwargs: a worker (or a second grid) with others runs nothing."""
+    queued = bench(tmp_path, "--algos", *ALGOS, "--budget", "12", "--workers", "0", "--env-kwargs", "reward:individual")
+    assert queued.returncode == 0 and "4 runs queued now" in queued.stdout, queued.stderr
+    for flags, says in [(["--budget", "12"], "env_kwargs: queued {'reward': 'individual'}, here {}"),
+                        (["--budget", "20", "--env-kwargs", "reward:individual"], "episodes: queued 12, here 20")]:
+        out = bench(tmp_path, "--algos", *ALGOS, "--worker", *flags)
+        assert out.returncode == 2, (out.stdout, out.stderr)
+        assert "was queued with other run settings" in out.stderr and says in out.stderr, out.stderr
+        assert "another --study-name" in out.stderr
+    assert sorted(t.state.name for t in _trials(tmp_path)) == ["WAITING"] * 4  # nothing taken, nothing run
+    assert not list((tmp_path / "bm").glob("*/cover-3_*"))
+
+
 def test_withdraw_also_takes_the_run_of_a_dead_worker(tmp_path: Path) -> None:
     from sb3_magac.benchmark import BenchmarkSpec, enqueue, open_queue, withdraw
 

@@ -76,8 +76,8 @@ tag-3v1: &tag3v1
 # MAGAC's tag-6v2 entry (zoo/magac.yml: its tuned tag-3v1 entry at 6 learning predators) with the dual
 #   critic, i.e. the tag-3v1 entry above (decay 1.0 since session 16, 0.999 before). Table 1 was this
 #   id's entry until session 10.
-# At 3000 episodes (sb3-magac benchmark --budget 3000, docs/results.md, session 16): this entry 768.84,
-#   745.02 (seeds 0, 1); with decay 0.999 186.36 +- 9.85 (3 seeds, session 12), and no change of any
+# At 3000 episodes (sb3-magac benchmark --budget 3000, docs/results.md, session 16): this entry 768.58 +-
+#   58.21 (3 seeds); with decay 0.999 186.36 +- 9.85 (3 seeds, session 12), and no change of any
 #   other setting in sessions 13-15 (fifteen entries) beat that by more than noise; MAAC 236.12 +- 21.63.
 #   On session 15's entry M (+ detach_others, encoder_mode separate, net_arch [128]): decay 1.0 836.88,
 #   decay 0.9999 (w2 about 0.02 at the end) 216.06, decay 0.999 212.64 (seed 0): following the global
