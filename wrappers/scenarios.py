@@ -109,6 +109,7 @@ class RewardSplit(BaseParallelWrapper):
         if reward not in LEARNING_REWARDS:
             raise ValueError(f"unknown reward {reward!r}; use one of {LEARNING_REWARDS}")
         self.split, self.reward = split, reward
+        self._field = "reward" if reward == "score" else reward  # the Split field returned by step()
         self.agent_obs_dims = dict(agent_obs_dims)
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -117,8 +118,7 @@ class RewardSplit(BaseParallelWrapper):
         for a in rewards:
             infos[a] = {**infos.get(a, {}), "team_reward": split.team[a], "individual_reward": split.individual[a],
                         "score": split.score[a], "env_reward": float(rewards[a])}
-        learning = {"score": split.reward, "individual": split.individual, "team": split.team}[self.reward]
-        return obs, learning, terms, truncs, infos
+        return obs, getattr(split, self._field), terms, truncs, infos
 
 
 @dataclass(frozen=True)
