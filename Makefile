@@ -7,6 +7,8 @@ VENV ?= .venv
 # e.g. `make install TORCH_SPEC="torch==2.13.0 --index-url ..."`.
 TORCH_SPEC ?= torch==2.13.0
 EXTRAS ?= test,plot,tune
+# pytest-xdist processes for `make test` ("auto": one per CPU; 0 runs the suite in this process)
+TEST_WORKERS ?= auto
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.sb3-magac-installed
 
@@ -25,7 +27,7 @@ demo: install
 	$(PY) -m sb3_magac demo
 
 test: install
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist worksteal tests
 
 lint: install
 	$(VENV)/bin/ruff check .
