@@ -37,11 +37,20 @@ formation-10:
   <<: *table1
   n_timesteps: 1250000
 
-# the paper's Table 1 at the paper's budget (not tuned here)
+# Learns each predator's own reward (`reward: individual`, as MAAC's own paper has each agent learn its
+#   own) with MAGAC-DD's tag settings (gamma 0.95, lr 6.1e-4, tau 0.02), session 17. At a fifth of the
+#   paper's budget (sb3-magac train --algo maac --env tag-3v1 -n 75000 --seed s --final-episodes 1000,
+#   seeds 0-2; docs/results.md): 162.81 +- 74.20 (144.60, 146.55, 197.28); the paper's Table 1 on the team
+#   score (the entry before) 33.70 +- 14.19 (sb3-magac benchmark --budget 1000, 3 seeds).
 tag-3v1:
   <<: *table1
+  learning_rate: 0.00061
+  gamma: 0.95
+  tau: 0.02
+  env_kwargs: {reward: individual}
 
-# the paper's Table 1 at the paper's budget (not tuned here); 6 learning predators
+# the paper's Table 1 at the paper's budget (not tuned here); 6 learning predators. tag-3v1's entry
+#   (the individual reward) has not run at N=6.
 tag-6v2:
   <<: *table1
   n_timesteps: 750000

@@ -35,10 +35,24 @@ formation-10:
   n_timesteps: 1250000
   batch_size: 1280
 
-tag-3v1:
+# Learns each predator's own reward (`reward: individual`: +10 per contact it makes, not the team's sum)
+#   with MAGAC-DD's tag settings (gamma 0.95, lr 6.1e-4, tau 0.02; session 16): the same signal and
+#   settings MAGAC-DD's local critic, which its actor follows, has. The score is unchanged (the team's).
+# At a fifth of the paper's budget (sb3-magac train --algo sac --env tag-3v1 -n 75000 --seed s
+#   --final-episodes 1000, seeds 0-2; docs/results.md, "The check: SB3's SAC given the same individual
+#   reward"): 219.56 +- 4.14; the paper's Table 1 on the team score (the entry before session 17) 27.24
+#   +- 12.32 (3 seeds, sb3-magac benchmark --budget 1000).
+tag-3v1: &tag3v1
   <<: *table1
+  learning_rate: 0.00061
+  gamma: 0.95
+  tau: 0.02
+  env_kwargs: {reward: individual}
 
+# tag-3v1's entry at 6 learning predators (batch 768 = 128 joint samples x 6). At 3000 episodes
+#   (sb3-magac train --algo sac --env tag-6v2 -n 450000 --final-episodes 1000, seed 0; docs/results.md):
+#   1164.42 +- 20.04 (1000 episodes' CI), above the scripted bar (1148.4).
 tag-6v2:
-  <<: *table1
+  <<: *tag3v1
   n_timesteps: 750000
   batch_size: 768
