@@ -60,7 +60,11 @@ formation-10:
 # At a fifth of the budget (sb3-magac benchmark --budget 1000, 3 seeds, docs/results.md): this entry
 # 171.71 +- 26.71, with decay 0.999 (the entry of sessions 5-15) 35.58 +- 2.95, MAAC 33.70 +- 14.19. At the
 # paper's budget only decay 0.999 has run (219.07 +- 14.01 over 5 seeds, MAAC 178.96 +- 38.44). SB3's SAC
-# with the same individual reward and this entry's gamma / lr / tau scores 219.56 +- 4.14 at 1000 episodes.
+# with the same individual reward and this entry's gamma / lr / tau scores 219.56 +- 4.14 at 1000 episodes
+# (SAC's zoo entry since session 17). Session 17 (seed 0 unless said): the global critic on the
+# individual reward too (global_reward: reward, env_kwargs {reward: individual}) 190.97 +- 19.69 over
+# 3 seeds (p = 0.07 against this entry; not adopted); the actor with its own encoder 106.65; following
+# the graph critic on the individual reward (decay 0.999) 56.25.
 # The paper's Table 1 here (the entry before session 5) did not learn: fifth budget 9.87 (seed 0),
 # full budget 16.5 on 20 episodes at 87.5k env steps when it was stopped (random 13.5).
 tag-3v1: &tag3v1
