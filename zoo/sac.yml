@@ -50,8 +50,8 @@ tag-3v1: &tag3v1
   env_kwargs: {reward: individual}
 
 # tag-3v1's entry at 6 learning predators (batch 768 = 128 joint samples x 6). At 3000 episodes
-#   (sb3-magac train --algo sac --env tag-6v2 -n 450000 --final-episodes 1000, seed 0; docs/results.md):
-#   1164.42 +- 20.04 (1000 episodes' CI), above the scripted bar (1148.4).
+#   (sb3-magac train --algo sac --env tag-6v2 -n 450000 --final-episodes 1000, seeds 0 and 1;
+#   docs/results.md): 1164.42, 1151.10 (1157.76 +- 84.62), about the scripted bar (1148.4).
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
