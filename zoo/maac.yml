@@ -42,15 +42,17 @@ formation-10:
 #   paper's budget (sb3-magac train --algo maac --env tag-3v1 -n 75000 --seed s --final-episodes 1000,
 #   seeds 0-2; docs/results.md): 162.81 +- 74.20 (144.60, 146.55, 197.28); the paper's Table 1 on the team
 #   score (the entry before) 33.70 +- 14.19 (sb3-magac benchmark --budget 1000, 3 seeds).
-tag-3v1:
+tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
   gamma: 0.95
   tau: 0.02
   env_kwargs: {reward: individual}
 
-# the paper's Table 1 at the paper's budget (not tuned here); 6 learning predators. tag-3v1's entry
-#   (the individual reward) has not run at N=6.
+# tag-3v1's entry at 6 learning predators (session 17). At 3000 episodes (sb3-magac train --algo maac
+#   --env tag-6v2 -n 450000 --seed s --final-episodes 1000 with tag-3v1's settings, seeds 0, 1;
+#   docs/results.md): 837.54, 861.66 (849.60 +- 153.24); the paper's Table 1 (the entry before) 236.12 +-
+#   21.63 (3 seeds, session 12).
 tag-6v2:
-  <<: *table1
+  <<: *tag3v1
   n_timesteps: 750000
