@@ -23,7 +23,6 @@ def fixed_batch(model, batch: int = 8) -> MultiAgentReplayBufferSamples:
 def assert_learns(model, env_steps: int, margin: float, episodes: int = 100, env_id: str = "cover-3") -> None:
     """Train ``env_steps`` env steps, then the deterministic score must beat a seeded random policy by
     ``margin`` on the same evaluation episodes."""
-    th.set_num_threads(1)
     model.learn(env_steps * model.num_agents)
     learned = score(model, env_id, episodes)
     random = score(RandomAgent(model.action_space, seed=0), env_id, episodes, deterministic=False)

@@ -16,15 +16,6 @@ SMALL = {"hidden_dim": 32, "n_heads": 4, "net_arch": [32]}
 PO = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}  # fixed-size observations for any N
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """One torch thread (the tests share the machine); restored afterwards."""
-    before = th.get_num_threads()
-    th.set_num_threads(1)
-    yield
-    th.set_num_threads(before)
-
-
 def small_model(env_id: str = "cover-3", n_envs: int = 2, **kwargs) -> MAAC:
     kwargs.setdefault("policy_kwargs", dict(SMALL))
     env_kwargs = kwargs.pop("env_kwargs", {})

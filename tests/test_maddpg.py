@@ -21,11 +21,6 @@ SMALL = {"net_arch": [32, 32]}
 PO = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}  # fixed-size observations for any N
 
 
-@pytest.fixture(autouse=True)
-def one_thread() -> None:
-    th.set_num_threads(1)
-
-
 def small_model(env_id: str = "cover-3", n_envs: int = 1, env_kwargs: dict | None = None, **kwargs) -> MADDPG:
     kwargs.setdefault("policy_kwargs", dict(SMALL))
     kwargs.setdefault("learning_starts", 100)
