@@ -38,11 +38,20 @@ formation-10:
   <<: *table1
   n_timesteps: 1250000
 
-# the paper's Table 1 at the paper's budget (not tuned here)
+# Each predator's critic learns its own reward (`reward: individual`: +10 per contact it makes, not the
+#   team's sum) with MAGAC-DD's tag settings (gamma 0.95, lr 6.1e-4, tau 0.02), as SAC's and MAAC's tag
+#   entries since session 17. At a fifth of the paper's budget (sb3-magac train --algo maddpg --env
+#   tag-3v1 -n 75000 --seed s --final-episodes 1000, seeds 0-2, session 18; docs/results.md): 35.52,
+#   36.18, 29.04 = 33.58 +- 9.80; the paper's Table 1 on the team score (the entry before) 10.78 +- 3.50.
 tag-3v1:
   <<: *table1
+  learning_rate: 0.00061
+  gamma: 0.95
+  tau: 0.02
+  env_kwargs: {reward: individual}
 
-# the paper's Table 1 at the paper's budget (not tuned here); 6 learning predators
+# the paper's Table 1 at the paper's budget (not tuned here, and tag-3v1's session-18 entry not run at
+#   N=6); 6 learning predators
 tag-6v2:
   <<: *table1
   n_timesteps: 750000

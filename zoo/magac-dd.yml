@@ -54,19 +54,20 @@ formation-10:
   <<: *table1
   n_timesteps: 1250000
 
-# MAGAC's tuned tag-3v1 entry (zoo/magac.yml) with the dual critic, and w2 never decays (decay 1.0,
-# session 16): the actor follows the local critic, which learns each predator's own contacts (+10
-# each), while the global critic still learns the team reward and trains the critics' shared encoder.
-# At a fifth of the budget (sb3-magac benchmark --budget 1000, 3 seeds, docs/results.md): this entry
-# 171.71 +- 26.71, with decay 0.999 (the entry of sessions 5-15) 35.58 +- 2.95, MAAC 33.70 +- 14.19. At the
-# paper's budget only decay 0.999 has run (219.07 +- 14.01 over 5 seeds, MAAC 178.96 +- 38.44). SB3's SAC
-# with the same individual reward and this entry's gamma / lr / tau scores 219.56 +- 4.14 at 1000 episodes
-# (SAC's zoo entry since session 17). Session 17 (seed 0 unless said): the global critic on the
-# individual reward too (global_reward: reward, env_kwargs {reward: individual}) 190.97 +- 19.69 over
-# 3 seeds (p = 0.07 against this entry; not adopted); the actor with its own encoder 106.65; following
-# the graph critic on the individual reward (decay 0.999) 56.25.
-# The paper's Table 1 here (the entry before session 5) did not learn: fifth budget 9.87 (seed 0),
-# full budget 16.5 on 20 episodes at 87.5k env steps when it was stopped (random 13.5).
+# MAGAC-DD on tag-3v1 since session 18: w2 held at 1 (decay 1.0, session 16), so the actor follows the
+# local critic on each predator's own contacts (+10 each); the env reward is that individual reward
+# (env_kwargs {reward: individual}, as SAC's and MAAC's entries since session 17) and the global critic
+# learns it too (global_reward: reward), training the critics' shared encoder beside the twin local
+# critics; the actor owns an encoder (encoder_mode: separate) and one hidden layer (net_arch [128]), so
+# the actor and the local critic are SAC's size (two hidden layers of 128). gamma / lr / tau / alpha / batch:
+# MAGAC's tuned tag-3v1 entry (zoo/magac.yml).
+# At a fifth of the budget (sb3-magac train --algo magac-dd --env tag-3v1 -n 75000 --seed s
+# --final-episodes 1000, seeds 0-2; docs/results.md, session 18): 241.35, 237.81, 244.29 = 241.15 +- 8.06;
+# SAC's entry 219.56 +- 4.14, the entry before (session 16: net_arch [128, 128], the actor on the critics'
+# encoder, global critic on the team reward) 171.71 +- 26.71. The same with critic_graph_layers 0 (the
+# global critic blind to the other agents): 242.34 (seed 0): the lead over SAC is not the graph's.
+# Session 17's probes from the entry before: docs/results.md. The paper's Table 1 here (the entry before
+# session 5) did not learn: fifth budget 9.87 (seed 0), full budget 16.5 at 87.5k env steps (random 13.5).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
@@ -74,15 +75,18 @@ tag-3v1: &tag3v1
   gamma: 0.95
   tau: 0.02
   ent_coef: 0.02
-  global_reward: team
+  global_reward: reward
   decay: 1.0
-  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0}
+  env_kwargs: {reward: individual}
+  policy_kwargs: {hidden_dim: 128, net_arch: [128], n_graph_layers: 0, encoder_mode: separate}
 
-# MAGAC's tag-6v2 entry (zoo/magac.yml: its tuned tag-3v1 entry at 6 learning predators) with the dual
-#   critic, i.e. the tag-3v1 entry above (decay 1.0 since session 16, 0.999 before). Table 1 was this
-#   id's entry until session 10.
-# At 3000 episodes (sb3-magac benchmark --budget 3000, docs/results.md, session 16): this entry 768.58 +-
-#   58.21 (3 seeds); with decay 0.999 186.36 +- 9.85 (3 seeds, session 12), and no change of any
+# The tag-3v1 entry above at 6 learning predators (since session 18; before: MAGAC's tag-6v2 entry with
+#   the dual critic, decay 1.0 since session 16, 0.999 before; Table 1 until session 10).
+# At 3000 episodes (sb3-magac train --algo magac-dd --env tag-6v2 -n 450000 --final-episodes 1000,
+#   seed 0, session 18; docs/results.md): 911.88; the entry before 768.84 on seed 0 (768.58 +- 58.21 over
+#   3 seeds, session 16); SAC's entry 1157.76 +- 84.62 (2 seeds), MAAC's 849.60 +- 153.24.
+# Before session 18, at 3000 episodes (sb3-magac benchmark --budget 3000, session 16): the entry of then
+#   768.58 +- 58.21 (3 seeds); with decay 0.999 186.36 +- 9.85 (3 seeds, session 12), and no change of any
 #   other setting in sessions 13-15 (fifteen entries) beat that by more than noise; MAAC 236.12 +- 21.63.
 #   On session 15's entry M (+ detach_others, encoder_mode separate, net_arch [128]): decay 1.0 836.88,
 #   decay 0.9999 (w2 about 0.02 at the end) 216.06, decay 0.999 212.64 (seed 0): following the global

@@ -42,7 +42,10 @@ formation-10:
   <<: *table1
   n_timesteps: 1250000
 
-# the paper's Table 1 at the paper's budget (not tuned here)
+# the paper's Table 1 at the paper's budget (not tuned here). Given the individual reward and MAGAC-DD's
+#   tag settings, as SAC's / MAAC's / MADDPG's tag entries (-params global_reward:reward gamma:0.95
+#   learning_rate:0.00061 tau:0.02 --env-kwargs reward:individual, seed 0, 1000 episodes, session 18):
+#   19.83, against this entry's 17.66 +- 8.68 (3 seeds): not adopted.
 tag-3v1:
   <<: *table1
 
