@@ -83,8 +83,9 @@ tag-3v1: &tag3v1
 # The tag-3v1 entry above at 6 learning predators (since session 18; before: MAGAC's tag-6v2 entry with
 #   the dual critic, decay 1.0 since session 16, 0.999 before; Table 1 until session 10).
 # At 3000 episodes (sb3-magac train --algo magac-dd --env tag-6v2 -n 450000 --final-episodes 1000,
-#   seed 0, session 18; docs/results.md): 911.88; the entry before 768.84 on seed 0 (768.58 +- 58.21 over
-#   3 seeds, session 16); SAC's entry 1157.76 +- 84.62 (2 seeds), MAAC's 849.60 +- 153.24.
+#   seeds 0-2, session 18; docs/results.md): 911.88, 977.10, 833.34 = 907.44 +- 178.82; the entry before
+#   768.58 +- 58.21 (3 seeds, session 16); SAC's entry 1157.76 +- 84.62 (2 seeds; p = 0.024), MAAC's
+#   849.60 +- 153.24 (2 seeds): second, behind SAC.
 # Before session 18, at 3000 episodes (sb3-magac benchmark --budget 3000, session 16): the entry of then
 #   768.58 +- 58.21 (3 seeds); with decay 0.999 186.36 +- 9.85 (3 seeds, session 12), and no change of any
 #   other setting in sessions 13-15 (fifteen entries) beat that by more than noise; MAAC 236.12 +- 21.63.
