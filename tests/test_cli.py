@@ -192,11 +192,12 @@ def test_magac_dd_entries_are_magacs_plus_the_dual_critic() -> None:
     assert set(magac) == set(dd)
     for env_id in magac:
         a, b = hyperparams_for("magac", env_id)[0], hyperparams_for("magac-dd", env_id)[0]
-        assert b.pop("dual_critic") is True and 0 < b.pop("decay") <= 1, env_id
-        if env_id not in TUNED_DD_ENTRIES:
+        decay = b.pop("decay")
+        assert b.pop("dual_critic") is True and 0 < decay <= 1, env_id
+        if env_id in TUNED_DD_ENTRIES:
+            assert decay == 1.0, env_id
+        else:
             assert a == b, env_id
-    for env_id in TUNED_DD_ENTRIES:
-        assert dd[env_id]["decay"] == 1.0 and dd[env_id]["dual_critic"] is True, env_id
 
 
 @pytest.mark.parametrize(("args", "message"), [
