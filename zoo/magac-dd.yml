@@ -36,11 +36,13 @@ cover-3: &cover3
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
                   critic_aggregation: attention, critic_graph_layers: 2}
 
-# MAGAC's cover-10 entry (zoo/magac.yml: cover-3's tuned entry with the mean global critic) with the dual
-#   critic (session 11; before: the paper's Table 1)
+# MAGAC's cover-10 entry (zoo/magac.yml: cover-3's tuned entry with the mean global critic and, since
+#   session 19, the fixed-size observations) with the dual critic (session 11; before: the paper's
+#   Table 1). Not run on cover-10.
 cover-10:
   <<: *cover3
   n_timesteps: 1250000
+  env_kwargs: {num_agent_neighbors: 2, num_landmark_neighbors: 3}
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate}
 
 # MAGAC's formation-3 entry (zoo/magac.yml: Table 1 with gamma 0.95) with the dual critic (not run here:

@@ -54,9 +54,15 @@ cover-3: &cover3
 #   episodes, session 5). Chosen from the N=3 evidence (session 11), not tuned at N=10. Before: the
 #   paper's Table 1 (K=3), which scored -979.78 at 200 episodes (random: -1022.5) and, trained 1000
 #   episodes with nearest-first observations, -1205.71, worse than random (docs/results.md, "Transfer").
+# Since session 19 with fixed-size observations (each agent sees its 2 nearest agents and 3 nearest
+#   landmarks: 18 numbers instead of 60), as the cover-3 model of the transfer table: 1000 episodes
+#   (sb3-magac train --algo magac --env cover-10 -n 250000 --env-kwargs num_agent_neighbors:2
+#   num_landmark_neighbors:3 --final-episodes 1000) -791.81 / -741.95 (seeds 0, 1) against -943.31 /
+#   -930.74 with the full observations. SAC gains more from them (zoo/sac.yml; docs/results.md).
 cover-10:
   <<: *cover3
   n_timesteps: 1250000
+  env_kwargs: {num_agent_neighbors: 2, num_landmark_neighbors: 3}
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate}
 
 # the paper's Table 1 (K=3: formation's observations do not show the other agents, so the actor needs

@@ -22,10 +22,15 @@ default: &table1
 cover-3:
   <<: *table1
 
+# With fixed-size observations (2 nearest agents, 3 nearest landmarks) since session 19, as MAGAC's
+#   cover-10 entry: 1000 episodes (sb3-magac train --algo sac --env cover-10 -n 250000 --env-kwargs
+#   num_agent_neighbors:2 num_landmark_neighbors:3 --final-episodes 1000) -658.82 / -649.55 (seeds 0, 1) against
+#   -1001.52 (seed 0) with the full observations (docs/results.md).
 cover-10:
   <<: *table1
   n_timesteps: 1250000
   batch_size: 1280
+  env_kwargs: {num_agent_neighbors: 2, num_landmark_neighbors: 3}
 
 formation-3:
   <<: *table1
