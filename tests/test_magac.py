@@ -236,8 +236,11 @@ def test_save_load_in_fresh_process(tmp_path) -> None:
     np.save(tmp_path / "act.npy", model.predict(obs, deterministic=True)[0])
     th.save({k: v.clone() for k, v in model.policy.state_dict().items()}, tmp_path / "params.pt")
     model.save(tmp_path / "model.zip")
+    # the fresh process computes with this one's torch threads (tests/conftest.py: 1), or sums over the
+    # hidden units may round differently (6e-8 on two threads) and the exact action check would be moot
     script = f"""
 import numpy as np, torch as th
+th.set_num_threads({th.get_num_threads()})
 from sb3_magac import MAGAC
 from sb3_magac.wrappers import make_vec_env
 m = MAGAC.load(r"{tmp_path / 'model.zip'}", env=make_vec_env("cover-3", n_envs=2))
