@@ -237,7 +237,7 @@ def test_save_load_in_fresh_process(tmp_path) -> None:
     th.save({k: v.clone() for k, v in model.policy.state_dict().items()}, tmp_path / "params.pt")
     model.save(tmp_path / "model.zip")
     # the fresh process computes with this one's torch threads (tests/conftest.py: 1), or sums over the
-    # hidden units may round differently (6e-8 on two threads) and the exact action check would be moot
+    # hidden units may round differently (6e-8 on two threads) and the exact action check would fail
     script = f"""
 import numpy as np, torch as th
 th.set_num_threads({th.get_num_threads()})
