@@ -228,6 +228,31 @@ def test_local_weight_follows_eq12_and_plain_magac_leaves_local_critic_alone() -
         assert p.grad is None and th.equal(p, b)
 
 
+def test_per_critic_encoders_feed_each_twin_its_own_features() -> None:
+    """share_critic_encoder=False: twin k (global and local) reads encoder k only; both are trained."""
+    pk = dict(SMALL, share_critic_encoder=False, encoder_mode="separate")
+    model = small_model(dual_critic=True, policy_kwargs=pk)
+    p = model.policy
+    assert len(p.encoder.encoders) == 2 and len(p.encoder_target.encoders) == 2
+    obs = th.as_tensor(np.random.default_rng(0).normal(size=(4, 3, p.observation_space.shape[0])),
+                       dtype=th.float32)
+    a = th.zeros(4, 3, p.action_space.shape[0])
+    s = p.critic_features(obs)
+    assert s.shape == (2, 4, 3, p.encoder.features_dim)
+    before = [c(s, a) for c in (p.global_critic, p.local_critic)]
+    with th.no_grad():  # perturb encoder 1: only twin 1's values move
+        for w in p.encoder.encoders[1].parameters():
+            w.add_(0.5)
+    after = [c(p.critic_features(obs), a) for c in (p.global_critic, p.local_critic)]
+    for b, c in zip(before, after):
+        assert th.equal(b[0], c[0]) and not th.allclose(b[1], c[1])
+    start = [w.detach().clone() for w in p.encoder.parameters()]
+    model.learn(200)
+    assert all(not th.equal(w, w0) for w, w0 in zip(p.encoder.parameters(), start))
+    with pytest.raises(ValueError, match="needs encoder_mode='separate'"):
+        small_model(policy_kwargs=dict(SMALL, share_critic_encoder=False))
+
+
 def test_save_load_in_fresh_process(tmp_path) -> None:
     model = small_model(dual_critic=True)
     model.learn(300)

@@ -239,3 +239,25 @@ class StateEncoder(nn.Module):
         h = self.obs_encoder(obs, class_index)
         s = self.graph(h)
         return th.cat([h, s], dim=-1) if self.skip else s
+
+
+class PerCriticEncoder(nn.Module):
+    """One encoder per twin critic, as SAC's twins own their whole networks: ``(B, N, D) -> (k, B, N, F)``.
+
+    Twin critics on one shared encoder see the same features, so their errors are more alike and the
+    ``min`` over them (eqs. 14, 16) corrects less of the overestimation it is there for (TD3's argument).
+    """
+
+    def __init__(self, encoders: Sequence[nn.Module]) -> None:
+        super().__init__()
+        self.encoders = nn.ModuleList(encoders)
+        self.features_dim = encoders[0].features_dim
+
+    def forward(self, obs: th.Tensor, class_index: Sequence[th.Tensor] | None = None) -> th.Tensor:
+        return th.stack([e(obs, class_index) for e in self.encoders])
+
+
+def critic_input(s: th.Tensor, k: int) -> th.Tensor:
+    """Critic k's features: ``s[k]`` from a ``PerCriticEncoder`` (4 dims), else the shared ``s``."""
+    return s[k] if s.dim() == 4 else s
+

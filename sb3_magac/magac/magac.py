@@ -88,7 +88,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
             r_g = data.team_rewards if self.global_reward == "team" else data.rewards  # (B, N)
             r_i, not_done = data.individual_rewards, 1.0 - data.dones  # (B, N), (B, 1)
 
-            s = p.critic_features(obs)  # (B, N, H): one encoder pass serves actor and both critics
+            s = p.critic_features(obs)  # (B, N, H), (k, B, N, H) one per critic: serves actor and critics
             s_pi = p.actor_features(obs, s)
             a_pi, log_pi = p.actor.action_log_prob(s_pi)  # (B, N, A), (B, N)
             alpha, ent_coef_loss = self._alpha(log_pi)

@@ -15,7 +15,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
-from ..common.graph import GraphLayer, StateEncoder, mlp
+from ..common.graph import GraphLayer, PerCriticEncoder, StateEncoder, critic_input, mlp
 from ..common.sac import AgentLayoutMixin, frozen
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
@@ -61,8 +61,7 @@ class LocalCritic(nn.Module):
                                     for _ in range(n_critics))
 
     def forward(self, s: th.Tensor, a: th.Tensor) -> th.Tensor:
-        x = th.cat([s, a], dim=-1)
-        return th.stack([q(x).squeeze(-1) for q in self.q_nets])
+        return th.stack([q(th.cat([critic_input(s, k), a], dim=-1)).squeeze(-1) for k, q in enumerate(self.q_nets)])
 
 
 class GlobalCritic(nn.Module):
@@ -92,10 +91,9 @@ class GlobalCritic(nn.Module):
     def forward(self, s: th.Tensor, a: th.Tensor, detach_others: bool = False) -> th.Tensor:
         """``Q_g (n_critics, B, N)``. With ``detach_others`` ``Q_g(s_i, a)`` reads the other agents' nodes
         detached, so its gradient reaches ``a_i`` only (MAAC's policy-gradient rule)."""
-        x = th.cat([s, a], dim=-1)  # (B, N, H + A): actions as node features
         out = []
-        for net in self.nets:
-            h = net["embed"](x)
+        for k, net in enumerate(self.nets):
+            h = net["embed"](th.cat([critic_input(s, k), a], dim=-1))  # (B, N, H + A): actions as node features
             for layer in net["graph"]:
                 h = layer(h, detach_others)
             out.append(net["head"](h).squeeze(-1))
@@ -130,6 +128,9 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
     :param residual: residual graph layers (``h <- h + sigma(W_f [h, agg])``), see ``GraphLayer``.
     :param skip: actor and critics read ``[h_i, s_i]``, the agent's own encoding (eq. 8) beside its graph
         state (Algorithm 1), instead of ``s_i`` alone.
+    :param share_critic_encoder: the twin critics (global and local, critic k of each) read one encoder
+        (default, the paper's Figure 2) or, ``False``, each its own (``PerCriticEncoder``), as SAC's twins
+        own their whole networks. ``False`` needs ``encoder_mode="separate"`` (the actor keeps its own).
     """
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, lr_schedule: Schedule,
@@ -138,7 +139,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
                  activation_fn: type[nn.Module] = nn.ReLU, encoder_mode: str = "critic", n_critics: int = 2,
                  critic_graph_layers: int = 1, encoder_init: str = "orthogonal", residual: bool = False,
                  skip: bool = False, critic_aggregation: str | None = None, attention_heads: int = 4,
-                 optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+                 share_critic_encoder: bool = True, optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None, use_sde: bool = False) -> None:
         super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
                          optimizer_kwargs=optimizer_kwargs, squash_output=True)
@@ -146,6 +147,9 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
             raise ValueError("GraphPolicy does not support gSDE (use_sde=True)")
         if encoder_mode not in ENCODER_MODES:
             raise ValueError(f"unknown encoder_mode {encoder_mode!r}; use one of {ENCODER_MODES}")
+        if not share_critic_encoder and encoder_mode != "separate":
+            raise ValueError(f"share_critic_encoder=False needs encoder_mode='separate' (got {encoder_mode!r}): "
+                             "with one encoder per critic the actor cannot reuse the critics' features")
         obs_dim = int(np.prod(observation_space.shape))
         self.class_obs_dims = list(class_obs_dims or [obs_dim])
         if max(self.class_obs_dims) > obs_dim:
@@ -155,9 +159,12 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         self.n_critics, self.critic_graph_layers, self.encoder_init = n_critics, critic_graph_layers, encoder_init
         self.residual, self.skip = residual, skip
         self.critic_aggregation, self.attention_heads = critic_aggregation, attention_heads
+        self.share_critic_encoder = share_critic_encoder
         action_dim = int(np.prod(action_space.shape))
 
         self.encoder = self.make_encoder()  # the critics' (and, unless "separate", the actor's) encoder
+        if not share_critic_encoder:
+            self.encoder = PerCriticEncoder([self.encoder, *(self.make_encoder() for _ in range(n_critics - 1))])
         self.actor_encoder = self.make_encoder() if encoder_mode == "separate" else None
         features = self.encoder.features_dim
         self.actor = GraphActor(features, action_dim, self.net_arch, activation_fn)
@@ -236,7 +243,8 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
                     activation_fn=self.activation_fn, encoder_mode=self.encoder_mode, n_critics=self.n_critics,
                     critic_graph_layers=self.critic_graph_layers, encoder_init=self.encoder_init,
                     residual=self.residual, skip=self.skip, critic_aggregation=self.critic_aggregation,
-                    attention_heads=self.attention_heads, optimizer_class=self.optimizer_class,
+                    attention_heads=self.attention_heads, share_critic_encoder=self.share_critic_encoder,
+                    optimizer_class=self.optimizer_class,
                     optimizer_kwargs=self.optimizer_kwargs)
         return data
 
