@@ -24,10 +24,15 @@ default: &table1
 cover-3:
   <<: *table1
 
-# the paper's Table 1 at the paper's budget (not tuned here)
+# the paper's Table 1 at the paper's budget (not tuned here), with fixed-size observations (2 nearest
+#   agents, 3 nearest landmarks) since session 20, as every other algorithm's cover-10 entry: 1000
+#   episodes (sb3-magac train --algo maddpg --env cover-10 -n 250000 --env-kwargs num_agent_neighbors:2
+#   num_landmark_neighbors:3 --final-episodes 1000) -964.03 (seed 0) against -1038.47 with the full
+#   observations (docs/results.md).
 cover-10:
   <<: *table1
   n_timesteps: 1250000
+  env_kwargs: {num_agent_neighbors: 2, num_landmark_neighbors: 3}
 
 # the paper's Table 1 at the paper's budget (not tuned here)
 formation-3:

@@ -48,22 +48,24 @@ cover-3: &cover3
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
                   critic_aggregation: attention, critic_graph_layers: 2}
 
-# cover-3's tuned entry (above: lr 9.7e-4, batch 256, gamma 0.9, tau 0.01, ent_coef 0.01, global_reward
-#   reward, K=0, the actor on its own encoder, H=128) with the paper's mean global critic in place of
-#   cover-3's two attention layers, whose O(N^2) cost at N=10 is 3x this run's (993 s vs 308 s for 200
-#   episodes, session 5). Chosen from the N=3 evidence (session 11), not tuned at N=10. Before: the
-#   paper's Table 1 (K=3), which scored -979.78 at 200 episodes (random: -1022.5) and, trained 1000
-#   episodes with nearest-first observations, -1205.71, worse than random (docs/results.md, "Transfer").
-# Since session 19 with fixed-size observations (each agent sees its 2 nearest agents and 3 nearest
-#   landmarks: 18 numbers instead of 60), as the cover-3 model of the transfer table: 1000 episodes
+# SAC's settings and size, and no graph, since session 20: the paper's Table 1 rates (lr 1e-3, batch
+#   128, gamma 0.99, tau 0.005, alpha 0.02), global_reward reward, K=0 with the actor on its own encoder,
+#   a global critic blind to the other agents (critic_graph_layers 0), one hidden layer after each
+#   encoder and PyTorch's default init; with fixed-size observations (each agent sees its 2 nearest
+#   agents and 3 nearest landmarks: 18 numbers instead of 60) since session 19. 1000 episodes
 #   (sb3-magac train --algo magac --env cover-10 -n 250000 --env-kwargs num_agent_neighbors:2
-#   num_landmark_neighbors:3 --final-episodes 1000) -791.81 / -741.95 (seeds 0, 1) against -943.31 /
-#   -930.74 with the full observations. SAC gains more from them (zoo/sac.yml; docs/results.md).
+#   num_landmark_neighbors:3 --final-episodes 1000; docs/results.md, sessions 19-20): this entry
+#   -740.15 +- 36.16 (seeds 0-2, about 800 s a run), the session-19 entry (cover-3's tuned settings with
+#   the mean global critic) -765.69 +- 62.14 (about 2200 s), with the full observations -941.42 +- 24.51.
+#   Neither the global critic's graph nor the actor's helped here (probes G0, S2, K1). SAC is ahead
+#   (zoo/sac.yml: -661.70 +- 34.31).
 cover-10:
-  <<: *cover3
+  <<: *table1
   n_timesteps: 1250000
+  global_reward: reward
   env_kwargs: {num_agent_neighbors: 2, num_landmark_neighbors: 3}
-  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate}
+  policy_kwargs: {hidden_dim: 128, net_arch: [128], n_graph_layers: 0, encoder_mode: separate,
+                  critic_graph_layers: 0, encoder_init: default}
 
 # the paper's Table 1 (K=3: formation's observations do not show the other agents, so the actor needs
 #   the graph) with gamma 0.95. Probes at 25k env steps, seed 0, 1000 evaluation episodes (session 8,
