@@ -246,6 +246,7 @@ class PerCriticEncoder(nn.Module):
 
     Twin critics on one shared encoder see the same features, so their errors are more alike and the
     ``min`` over them (eqs. 14, 16) corrects less of the overestimation it is there for (TD3's argument).
+    Measured on cover-10 (docs/results.md, session 20, probe E1): no gain there.
     """
 
     def __init__(self, encoders: Sequence[nn.Module]) -> None:
