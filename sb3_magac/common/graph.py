@@ -258,7 +258,10 @@ class PerCriticEncoder(nn.Module):
         return th.stack([e(obs, class_index) for e in self.encoders])
 
 
-def critic_input(s: th.Tensor, k: int) -> th.Tensor:
-    """Critic k's features: ``s[k]`` from a ``PerCriticEncoder`` (4 dims), else the shared ``s``."""
-    return s[k] if s.dim() == 4 else s
+def critic_inputs(s: th.Tensor, *rest: th.Tensor, n: int) -> list[th.Tensor]:
+    """The ``n`` twin critics' inputs ``[s_k, *rest]``: ``s[k]`` from a ``PerCriticEncoder`` (4 dims), else
+    the shared ``s``, concatenated once for all of them."""
+    if s.dim() == 4:
+        return [th.cat([s[k], *rest], dim=-1) for k in range(n)]
+    return [th.cat([s, *rest], dim=-1)] * n
 

@@ -15,7 +15,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
-from ..common.graph import GraphLayer, PerCriticEncoder, StateEncoder, critic_input, mlp
+from ..common.graph import GraphLayer, PerCriticEncoder, StateEncoder, critic_inputs, mlp
 from ..common.sac import AgentLayoutMixin, frozen
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
@@ -61,7 +61,8 @@ class LocalCritic(nn.Module):
                                     for _ in range(n_critics))
 
     def forward(self, s: th.Tensor, a: th.Tensor) -> th.Tensor:
-        return th.stack([q(th.cat([critic_input(s, k), a], dim=-1)).squeeze(-1) for k, q in enumerate(self.q_nets)])
+        xs = critic_inputs(s, a, n=len(self.q_nets))
+        return th.stack([q(x).squeeze(-1) for q, x in zip(self.q_nets, xs)])
 
 
 class GlobalCritic(nn.Module):
@@ -92,8 +93,8 @@ class GlobalCritic(nn.Module):
         """``Q_g (n_critics, B, N)``. With ``detach_others`` ``Q_g(s_i, a)`` reads the other agents' nodes
         detached, so its gradient reaches ``a_i`` only (MAAC's policy-gradient rule)."""
         out = []
-        for k, net in enumerate(self.nets):
-            h = net["embed"](th.cat([critic_input(s, k), a], dim=-1))  # (B, N, H + A): actions as node features
+        for net, x in zip(self.nets, critic_inputs(s, a, n=len(self.nets))):  # (B, N, H + A): actions as nodes
+            h = net["embed"](x)
             for layer in net["graph"]:
                 h = layer(h, detach_others)
             out.append(net["head"](h).squeeze(-1))

@@ -17,7 +17,7 @@ from gymnasium import spaces
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from ..common.graph import critic_input, mlp, orthogonal_init
+from ..common.graph import critic_inputs, mlp, orthogonal_init
 from ..magac.policies import GraphPolicy
 
 
@@ -54,8 +54,8 @@ class ConcatCritic(nn.Module):
     def forward(self, s: th.Tensor, a: th.Tensor, detach_others: bool = False) -> th.Tensor:
         """With ``detach_others`` row i reads the others' actions detached (gradient to ``a_i`` only)."""
         others = own_first(a.detach() if detach_others else a)[..., a.shape[-1]:]  # [a_{i+1}, ..., a_{i-1}]
-        return th.stack([q(th.cat([critic_input(s, k), a, others], dim=-1)).squeeze(-1)
-                         for k, q in enumerate(self.q_nets)])
+        xs = critic_inputs(s, a, others, n=len(self.q_nets))
+        return th.stack([q(x).squeeze(-1) for q, x in zip(self.q_nets, xs)])
 
 
 class MASACPolicy(GraphPolicy):
