@@ -6,7 +6,9 @@ the grid that is not queued yet (one WAITING trial per ``algo|env|seed``); every
 in ``--workers`` subprocesses or on other machines (``--worker``), pops WAITING trials (optuna's atomic
 WAITING -> RUNNING) until none is left. Trials send heartbeats: the run of a worker that died is marked
 failed and re-queued once its heartbeat is stale, and the next worker resumes it from its last checkpoint
-(model and replay buffer) in the same run folder. A run whose ``results.json`` exists is never trained
+(model and replay buffer) in the same run folder. A worker stopped by Ctrl-C or ``kill`` (SIGTERM; a
+``benchmark`` process passes it on to its ``--workers``) saves a checkpoint of the stop and puts its run
+back on the queue at once. A run whose ``results.json`` exists is never trained
 again, so a worker killed after finishing does not double-count it, and re-running the command skips
 finished runs. ``--withdraw`` takes queued runs off the queue (``withdraw``). The table keeps one result per
 run key.
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -32,6 +35,7 @@ import numpy as np
 
 from .experiment import TrainSpec, checkpoints, train_run
 from .hyperparams import algo_class
+from .stopping import held
 from .tuning import _optuna, default_storage, heartbeat_api, make_study
 
 PAPER_EPISODES = 5000  # the paper: 5000 episodes of 25 steps per scenario
@@ -262,6 +266,10 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
         algo, env_id, seed = parse_key(key)
         try:
             return float(train_one(spec, algo, env_id, seed)["score"])
+        except KeyboardInterrupt:  # this worker was stopped (Ctrl-C, kill): its run goes back on the queue
+            with held():  # for any worker, resumed from the checkpoint that train_run saved at the stop
+                study.enqueue_trial({"run": key}, user_attrs={"run": key})
+            raise
         except (ValueError, RuntimeError) as err:
             failed += 1
             print(f"sb3-magac benchmark: run {key} failed: {err}", file=sys.stderr, flush=True)
@@ -443,6 +451,11 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     children = [subprocess.Popen(worker_argv) for _ in range(workers - 1)] if worker_argv else []
     try:
         ran, failed = work(spec, study) if workers > 0 else (0, 0)
+    except KeyboardInterrupt:  # stopped (kill reaches this process only): stop the local workers too
+        for child in children:
+            if child.poll() is None:
+                child.send_signal(signal.SIGTERM)
+        raise
     finally:
         for child in children:
             child.wait()

@@ -32,6 +32,7 @@ from .experiment import (
     train_run,
 )
 from .hyperparams import ZooError, algo_class, parse_overrides
+from .stopping import Stopped, exit_status, stop_signals
 
 # the fastest-learning cover-3 setting measured (docs/results.md), as in tests/test_learning.py; applied on top
 # of the zoo's cover-3 entry (mappings merge key by key), so the critic keys pin the fast H=64 mean critic
@@ -444,14 +445,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        with stop_signals():  # kill (SIGTERM) stops as Ctrl-C does: the model, or a checkpoint, is saved
+            return args.func(args)
     except (ZooError, CliError, ValueError, TypeError, FileNotFoundError, ImportError) as err:
         message = str(err).splitlines()[0] if str(err) else type(err).__name__
         print(f"sb3-magac: error: {message}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("sb3-magac: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as err:
+        print(f"sb3-magac: interrupted{f' ({err})' if isinstance(err, Stopped) else ''}", file=sys.stderr)
+        return exit_status(err)
 
 
 if __name__ == "__main__":

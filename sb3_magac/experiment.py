@@ -3,7 +3,7 @@ atomic saves, scoring.
 
 A run lives in ``<log_folder>/<algo>/<env_id>_<exp_id>/``::
 
-    <env_id>.zip            the final model (also written on Ctrl-C)
+    <env_id>.zip            the final model (also written on Ctrl-C or kill)
     best_model.zip          the best periodic evaluation so far
     rl_model_<T>_steps.zip  checkpoints every ``save_freq`` agent-steps (``replay_buffer_<T>_steps.pkl``,
                             ``rl_model_<T>_steps.time.json``: the training seconds up to it)
@@ -44,6 +44,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from .common.evaluation import ScoreLogCallback, confidence_interval, episode_scores
 from .common.off_policy import AgentLayout, MultiAgentOffPolicyAlgorithm
 from .hyperparams import ZooError, algo_class, check_entry, hyperparams_for, merge, split_entry
+from .stopping import held
 from .wrappers import make_vec_env
 
 EVAL_SEED = 10_000  # evaluation episodes use seeds EVAL_SEED + copy, apart from training seeds
@@ -308,7 +309,14 @@ class CheckpointCallback(BaseCallback):
 
     def _on_step(self) -> bool:
         if self.every(self.num_timesteps):
-            path = atomic_save(self.model, self.run_dir / f"rl_model_{self.num_timesteps}_steps.zip")
+            self.save()
+        return True
+
+    def save(self) -> Path:
+        """Write the checkpoint of now (zip, replay buffer, time record; a stop signal waits until all
+        three are complete), then drop the ones past ``keep``."""
+        with held():
+            path = atomic_save(self.model, self.run_dir / f"rl_model_{self.model.num_timesteps}_steps.zip")
             if self.save_replay_buffer:
                 atomic_save_replay_buffer(self.model, replay_buffer_beside(path))
             elapsed = round(self.wall_offset + time.time() - self.t0, 1)
@@ -319,7 +327,7 @@ class CheckpointCallback(BaseCallback):
                     replay_buffer_beside(old).unlink(missing_ok=True)
                     wall_time_beside(old).unlink(missing_ok=True)
                     old.unlink(missing_ok=True)
-        return True
+        return path
 
 
 # ------------------------------------------------------------------------------------------------- training
@@ -501,8 +509,9 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
               run_dir: Path | None = None) -> dict[str, Any]:
     """Train one run into rl-zoo's layout (see the module docstring) and return its results.
 
-    Ctrl-C saves the model (atomically) and re-raises ``KeyboardInterrupt`` after writing ``results.json``
-    with ``"interrupted": true``.
+    Ctrl-C (or, under the command line, ``kill``: :mod:`sb3_magac.stopping`) saves the model (atomically),
+    with checkpoints on also a checkpoint of the stop (a resume goes on from there), and re-raises
+    ``KeyboardInterrupt`` after writing ``results.json`` with ``"interrupted": true``.
     """
     commit = source_commit()  # before training: the code this process runs
     config = resolve_config(spec.algo, spec.env_id, spec.params, spec.env_kwargs)
@@ -528,9 +537,11 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
         callbacks.append(EvalScoreCallback(eval_env, spec.eval_freq, spec.eval_episodes, run_dir, on_eval,
                                            verbose=spec.verbose))
     wall_before = checkpoint_wall_time(spec.trained_agent)  # resumed: the seconds its earlier segments took
+    checkpoint = None
     if spec.save_freq > 0:
-        callbacks.append(CheckpointCallback(spec.save_freq, run_dir, spec.save_replay_buffer, spec.keep_checkpoints,
-                                            wall_before))
+        checkpoint = CheckpointCallback(spec.save_freq, run_dir, spec.save_replay_buffer, spec.keep_checkpoints,
+                                        wall_before)
+        callbacks.append(checkpoint)
     final = run_dir / f"{spec.env_id}.zip"
     n_timesteps = int(config.get("n_timesteps", 100_000))
     copies = int(config.get("n_envs", 1))
@@ -538,34 +549,38 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
         print(f"training {spec.algo} on {spec.env_id}: {n_timesteps} agent-steps = "
               f"{env_steps_of(n_timesteps, n_agents)} env steps ({n_agents} learning agents, "
               f"{copies} env cop{'y' if copies == 1 else 'ies'}), seed {spec.seed} -> {run_dir}", flush=True)
-    t0, interrupted = time.time(), False
+    t0, stop = time.time(), None
     try:
         model.learn(n_timesteps, callback=CallbackList(callbacks), progress_bar=spec.progress_bar,
                     reset_num_timesteps=spec.trained_agent is None, tb_log_name="tensorboard")
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:  # Ctrl-C or an error: the model trained so far is saved, never a half-written zip
-        atomic_save(model, final)
-        if spec.save_replay_buffer:
-            atomic_save_replay_buffer(model, run_dir / "replay_buffer.pkl")
+    except KeyboardInterrupt as err:  # Ctrl-C, or kill under the CLI (a ``Stopped``, which keeps its signal)
+        stop = err
+    finally:  # Ctrl-C, kill or an error: the model trained so far is saved, never a half-written zip
+        with held():
+            atomic_save(model, final)
+            if spec.save_replay_buffer:
+                atomic_save_replay_buffer(model, run_dir / "replay_buffer.pkl")
+            if stop is not None and checkpoint is not None and getattr(checkpoint, "model", None) is not None:
+                # a resume goes on from the stop, not from the checkpoint before it
+                checkpoint.save()
         if eval_env is not None:
             eval_env.close()
     wall = wall_before + time.time() - t0
     result: dict[str, Any] = {"algo": spec.algo, "env_id": spec.env_id, "seed": spec.seed, "model": str(final),
                               "timesteps": int(model.num_timesteps),
                               "env_steps": int(env_steps_of(model.num_timesteps, n_agents)),
-                              "n_agents": n_agents, "wall_time_s": round(wall, 1), "interrupted": interrupted,
+                              "n_agents": n_agents, "wall_time_s": round(wall, 1), "interrupted": stop is not None,
                               "commit": commit}
-    if not interrupted and spec.final_episodes > 0:
+    if stop is None and spec.final_episodes > 0:
         scores = score(model, spec.env_id, spec.final_episodes, **config.get("env_kwargs", {}))
         result.update(score=float(scores.mean()), score_ci=confidence_interval(scores), score_std=float(scores.std()),
                       n_episodes=len(scores))
     env.close()
     atomic_write(run_dir / "results.json", lambda p: p.write_text(json.dumps(result, indent=1) + "\n"))
     result["run_dir"] = run_dir
-    if interrupted:
+    if stop is not None:
         print(f"interrupted: model saved to {final}", file=sys.stderr, flush=True)
-        raise KeyboardInterrupt
+        raise stop
     return result
 
 

@@ -173,6 +173,49 @@ def test_a_killed_worker_is_resumed_from_its_checkpoint(tmp_path: Path) -> None:
     assert f"± {info['score_ci']:.2f} (episodes) | 1 |" in row  # one seed: its episodes' CI, said so
 
 
+def test_a_stopped_benchmark_saves_its_runs_at_the_stop_and_queues_them_again(tmp_path: Path) -> None:
+    """``kill`` (SIGTERM) to the benchmark process only: it stops its worker subprocess too, each worker
+    saves a checkpoint of the stop and puts its run back on the queue; the next invocation goes on from
+    those checkpoints, not from the periodic ones before them."""
+    total = 16 * 25 * 3
+    args = ["benchmark", "--algos", "magac", "--envs", "cover-3", "--seeds", "0", "1", "--budget", "16",
+            "--eval-episodes", "10", "--curve-evals", "2", "--curve-episodes", "5", "--checkpoints", "2", "-f", "bm"]
+    proc = subprocess.Popen([str(SCRIPT), *args, "--workers", "2"], cwd=tmp_path, env=ENV, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    runs = [tmp_path / "bm" / "magac" / f"cover-3_{seed + 1}" for seed in (0, 1)]
+
+    def episodes(run: Path) -> int:
+        monitor = run / "monitor.csv"
+        return len(monitor.read_text().splitlines()) - 1 if monitor.is_file() else 0
+
+    deadline = time.time() + 300
+    while time.time() < deadline and min(episodes(r) for r in runs) < 9:  # past the first checkpoint (600)
+        time.sleep(0.2)
+    seen = [episodes(r) for r in runs]
+    proc.send_signal(signal.SIGTERM)  # the parent only, not its process group
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    stopped_at = []
+    for run, n in zip(runs, seen):
+        ckpt = sorted(run.glob("rl_model_*_steps.zip"))
+        assert len(ckpt) == 1, ckpt  # keep 1: the stop's, which replaced the periodic one
+        stopped_at.append(int(ckpt[0].name.split("_")[2]))
+        assert n * 25 * 3 <= stopped_at[-1] < total
+        assert (run / f"replay_buffer_{stopped_at[-1]}_steps.pkl").is_file()
+        assert json.loads((run / "results.json").read_text())["interrupted"] is True
+    queued = sorted((t.user_attrs["run"], t.state.name) for t in _trials(tmp_path) if "run" in t.user_attrs)
+    assert queued == [(k, state) for k in ("magac|cover-3|0", "magac|cover-3|1") for state in ("FAIL", "WAITING")]
+
+    res = subprocess.run([str(SCRIPT), *args], cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    for run, t in zip(runs, stopped_at):
+        assert f"training magac on cover-3: {total - t} agent-steps" in res.stdout  # resumed at the stop
+        info = json.loads((run / "results.json").read_text())
+        assert info["timesteps"] == total and not info["interrupted"]
+    states = sorted(t.state.name for t in _trials(tmp_path) if "run" in t.user_attrs)
+    assert states == ["COMPLETE", "COMPLETE", "FAIL", "FAIL"]  # one result per run
+
+
 def test_transfer_runs_the_cover3_model_untouched_at_other_n(tmp_path: Path) -> None:
     import hashlib
 

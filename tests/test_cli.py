@@ -226,7 +226,8 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path: Path, args: list[str], messa
     assert not (tmp_path / "logs" / "magac").exists() or not any((tmp_path / "logs" / "magac").iterdir())
 
 
-def test_ctrl_c_saves_the_model(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["ctrl-c", "kill"])
+def test_ctrl_c_or_kill_saves_the_model(tmp_path: Path, signum: int, status: int) -> None:
     # a shell without job control starts background jobs with SIGINT ignored; give the child the default
     proc = subprocess.Popen([str(SCRIPT), "train", "--env", "cover-3", "-n", "1000000", "--eval-freq", "-1",
                              "--no-progress", *FAST], cwd=tmp_path, env=ENV, stdout=subprocess.PIPE,
@@ -236,9 +237,9 @@ def test_ctrl_c_saves_the_model(tmp_path: Path) -> None:
     deadline = time.time() + 120
     while time.time() < deadline and (not monitor.is_file() or len(monitor.read_text().splitlines()) < 30):
         time.sleep(0.5)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signum)
     out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    assert proc.returncode == status, err
     zip_path = monitor.with_name("cover-3.zip")
     assert zipfile.is_zipfile(zip_path) and "interrupted: model saved to" in err
     from sb3_magac import MAGAC
@@ -246,6 +247,28 @@ def test_ctrl_c_saves_the_model(tmp_path: Path) -> None:
     model = MAGAC.load(zip_path)
     assert model.num_timesteps >= 29 * 25 * 3  # 29 episodes of 25 env steps, 3 agents
     assert json.loads(monitor.with_name("results.json").read_text())["interrupted"] is True
+
+
+def test_a_stop_signal_during_a_save_waits_for_the_save() -> None:
+    code = """
+import os, signal
+from sb3_magac.stopping import Stopped, held, stop_signals
+with stop_signals():
+    try:
+        with held():
+            os.kill(os.getpid(), signal.SIGTERM)
+            print("saved", flush=True)
+        print("not reached", flush=True)
+    except Stopped as err:
+        print("stopped", err.signum, flush=True)
+        os.kill(os.getpid(), signal.SIGINT)  # a second signal while stopping: ignored, with a message
+        print("still here", flush=True)
+print(signal.getsignal(signal.SIGTERM) is signal.SIG_DFL)
+"""
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.default_int_handler))
+    assert res.stdout.split() == ["saved", "stopped", "15", "still", "here", "True"], res.stderr
+    assert "SIGINT ignored: stopping" in res.stderr
 
 
 def test_atomic_write_keeps_the_old_file_when_interrupted(tmp_path: Path) -> None:
