@@ -253,6 +253,34 @@ def test_per_critic_encoders_feed_each_twin_its_own_features() -> None:
         small_model(policy_kwargs=dict(SMALL, share_critic_encoder=False))
 
 
+def test_critics_without_an_encoder_read_observation_and_action_in_their_first_layer() -> None:
+    """critic_encoder=False: each critic's first layer sees [o_j, a_j] (SAC's critic); the encoder (and its
+    graph) is the actor's alone; both are trained."""
+    model = small_model(dual_critic=True, policy_kwargs=dict(SMALL, critic_encoder=False, encoder_mode="separate"))
+    p = model.policy
+    obs_dim, act_dim = p.observation_space.shape[0], p.action_space.shape[0]
+    assert not list(p.encoder.parameters()) and p.actor.latent[0].in_features == p.actor_encoder.features_dim
+    for critic in (p.global_critic, p.local_critic):
+        first = critic.nets[0]["embed"][0] if critic is p.global_critic else critic.q_nets[0][0]
+        assert first.in_features == obs_dim + act_dim
+    obs = th.as_tensor(np.random.default_rng(0).normal(size=(4, 3, obs_dim)), dtype=th.float32)
+    assert th.equal(p.critic_features(obs), obs)
+    q = p.global_critic(p.critic_features(obs), th.zeros(4, 3, act_dim))
+    with th.no_grad():  # the actor's encoder no longer shapes the critics' values
+        for w in p.actor_encoder.parameters():
+            w.add_(0.5)
+    assert th.equal(q, p.global_critic(p.critic_features(obs), th.zeros(4, 3, act_dim)))
+    with th.no_grad():
+        for w in p.actor_encoder.parameters():
+            w.sub_(0.5)
+    start = [w.detach().clone() for m in (p.actor_encoder, p.global_critic, p.local_critic) for w in m.parameters()]
+    model.learn(200)
+    now = [w for m in (p.actor_encoder, p.global_critic, p.local_critic) for w in m.parameters()]
+    assert all(not th.equal(w, w0) for w, w0 in zip(now, start))
+    with pytest.raises(ValueError, match="critic_encoder=False needs encoder_mode='separate'"):
+        small_model(policy_kwargs=dict(SMALL, critic_encoder=False))
+
+
 def test_save_load_in_fresh_process(tmp_path) -> None:
     model = small_model(dual_critic=True)
     model.learn(300)

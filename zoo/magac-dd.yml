@@ -36,16 +36,16 @@ cover-3: &cover3
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
                   critic_aggregation: attention, critic_graph_layers: 2}
 
-# MAGAC's cover-10 entry (zoo/magac.yml: since session 20 SAC's settings and size, no graph, the
-#   fixed-size observations) with the dual critic (session 11; before: the paper's Table 1). Not run on
-#   cover-10.
+# MAGAC's cover-10 entry (zoo/magac.yml: SAC's settings and critic, no graph, the fixed-size
+#   observations; since session 21 critics on the raw observations) with the dual critic (session 11;
+#   before: the paper's Table 1). Not run on cover-10.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
   global_reward: reward
   env_kwargs: {num_agent_neighbors: 2, num_landmark_neighbors: 3}
-  policy_kwargs: {hidden_dim: 128, net_arch: [128], n_graph_layers: 0, encoder_mode: separate,
-                  critic_graph_layers: 0, encoder_init: default}
+  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
+                  critic_graph_layers: 0, encoder_init: default, critic_encoder: false}
 
 # MAGAC's formation-3 entry (zoo/magac.yml: Table 1 with gamma 0.95) with the dual critic (not run here:
 #   the paper has no MAGAC-DD formation row)

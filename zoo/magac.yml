@@ -48,24 +48,26 @@ cover-3: &cover3
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
                   critic_aggregation: attention, critic_graph_layers: 2}
 
-# SAC's settings and size, and no graph, since session 20: the paper's Table 1 rates (lr 1e-3, batch
-#   128, gamma 0.99, tau 0.005, alpha 0.02), global_reward reward, K=0 with the actor on its own encoder,
-#   a global critic blind to the other agents (critic_graph_layers 0), one hidden layer after each
-#   encoder and PyTorch's default init; with fixed-size observations (each agent sees its 2 nearest
-#   agents and 3 nearest landmarks: 18 numbers instead of 60) since session 19. 1000 episodes
-#   (sb3-magac train --algo magac --env cover-10 -n 250000 --env-kwargs num_agent_neighbors:2
-#   num_landmark_neighbors:3 --final-episodes 1000; docs/results.md, sessions 19-20): this entry
-#   -740.15 +- 36.16 (seeds 0-2, about 800 s a run), the session-19 entry (cover-3's tuned settings with
-#   the mean global critic) -765.69 +- 62.14 (about 2200 s), with the full observations -941.42 +- 24.51.
-#   Neither the global critic's graph nor the actor's helped here (probes G0, S2, K1). SAC is ahead
-#   (zoo/sac.yml: -661.70 +- 34.31).
+# SAC's settings and critic, and no graph: the paper's Table 1 rates (lr 1e-3, batch 128, gamma 0.99,
+#   tau 0.005, alpha 0.02), global_reward reward, K=0 with the actor on its own encoder, critics that read
+#   the raw observations (critic_encoder false, since session 21: each critic's first layer sees [o_i,
+#   a_i], as SAC's does) and no graph (critic_graph_layers 0), two hidden layers, PyTorch's default init;
+#   with fixed-size observations (each agent sees its 2 nearest agents and 3 nearest landmarks: 18
+#   numbers instead of 60) since session 19. 1000 episodes (sb3-magac train --algo magac --env cover-10
+#   -n 250000 --final-episodes 1000; docs/results.md, sessions 19-21): this entry -691.08 +- 68.34
+#   (seeds 0-2, 600-770 s a run); session 20's (the critics on an observation encoder that the action
+#   does not enter, one hidden layer after it) -740.15 +- 36.16, paired +18.6 to +96.9 per seed;
+#   session 19's (cover-3's tuned settings with the mean global critic) -765.69 +- 62.14 (about 2200 s);
+#   with the full observations -941.42 +- 24.51. Neither the global critic's graph nor the actor's helped
+#   here (probes G0, S2, K1; with this entry's critics, the graph over [o_j, a_j]: -769.56, seed 0). SAC
+#   is ahead in the mean (zoo/sac.yml: -661.70 +- 34.31; 29.4 ahead, p = 0.20).
 cover-10:
   <<: *table1
   n_timesteps: 1250000
   global_reward: reward
   env_kwargs: {num_agent_neighbors: 2, num_landmark_neighbors: 3}
-  policy_kwargs: {hidden_dim: 128, net_arch: [128], n_graph_layers: 0, encoder_mode: separate,
-                  critic_graph_layers: 0, encoder_init: default}
+  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
+                  critic_graph_layers: 0, encoder_init: default, critic_encoder: false}
 
 # the paper's Table 1 (K=3: formation's observations do not show the other agents, so the actor needs
 #   the graph) with gamma 0.95. Probes at 25k env steps, seed 0, 1000 evaluation episodes (session 8,

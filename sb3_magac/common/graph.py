@@ -241,6 +241,19 @@ class StateEncoder(nn.Module):
         return th.cat([h, s], dim=-1) if self.skip else s
 
 
+class RawObservations(nn.Module):
+    """No encoder: the (padded) observations as they are, ``(B, N, D) -> (B, N, D)``. A critic on it sees
+    ``[o_j, a_j]`` in its first layer, as SAC's critic sees ``[o, a]``, instead of ``[s_j, a_j]`` after an
+    encoder layer that the action never enters (``GraphPolicy(critic_encoder=False)``)."""
+
+    def __init__(self, obs_dim: int) -> None:
+        super().__init__()
+        self.features_dim = int(obs_dim)
+
+    def forward(self, obs: th.Tensor, class_index: Sequence[th.Tensor] | None = None) -> th.Tensor:
+        return obs
+
+
 class PerCriticEncoder(nn.Module):
     """One encoder per twin critic, as SAC's twins own their whole networks: ``(B, N, D) -> (k, B, N, F)``.
 

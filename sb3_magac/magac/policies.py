@@ -15,7 +15,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
-from ..common.graph import GraphLayer, PerCriticEncoder, StateEncoder, critic_inputs, mlp
+from ..common.graph import GraphLayer, PerCriticEncoder, RawObservations, StateEncoder, critic_inputs, mlp
 from ..common.sac import AgentLayoutMixin, frozen
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
@@ -132,6 +132,10 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
     :param share_critic_encoder: the twin critics (global and local, critic k of each) read one encoder
         (default, the paper's Figure 2) or, ``False``, each its own (``PerCriticEncoder``), as SAC's twins
         own their whole networks. ``False`` needs ``encoder_mode="separate"`` (the actor keeps its own).
+    :param critic_encoder: ``False``: the critics read the raw observations (``RawObservations``), so the
+        first layer of each critic sees ``[o_j, a_j]`` as SAC's does (the global critic's graph, if any,
+        then mixes those embeddings); needs ``encoder_mode="separate"``: the encoder and its graph (K)
+        are the actor's alone.
     """
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, lr_schedule: Schedule,
@@ -140,7 +144,8 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
                  activation_fn: type[nn.Module] = nn.ReLU, encoder_mode: str = "critic", n_critics: int = 2,
                  critic_graph_layers: int = 1, encoder_init: str = "orthogonal", residual: bool = False,
                  skip: bool = False, critic_aggregation: str | None = None, attention_heads: int = 4,
-                 share_critic_encoder: bool = True, optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+                 share_critic_encoder: bool = True, critic_encoder: bool = True,
+                 optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None, use_sde: bool = False) -> None:
         super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
                          optimizer_kwargs=optimizer_kwargs, squash_output=True)
@@ -151,6 +156,9 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         if not share_critic_encoder and encoder_mode != "separate":
             raise ValueError(f"share_critic_encoder=False needs encoder_mode='separate' (got {encoder_mode!r}): "
                              "with one encoder per critic the actor cannot reuse the critics' features")
+        if not critic_encoder and encoder_mode != "separate":
+            raise ValueError(f"critic_encoder=False needs encoder_mode='separate' (got {encoder_mode!r}): the "
+                             "critics then read the raw observations and the encoder is the actor's alone")
         obs_dim = int(np.prod(observation_space.shape))
         self.class_obs_dims = list(class_obs_dims or [obs_dim])
         if max(self.class_obs_dims) > obs_dim:
@@ -160,15 +168,17 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         self.n_critics, self.critic_graph_layers, self.encoder_init = n_critics, critic_graph_layers, encoder_init
         self.residual, self.skip = residual, skip
         self.critic_aggregation, self.attention_heads = critic_aggregation, attention_heads
-        self.share_critic_encoder = share_critic_encoder
+        self.share_critic_encoder, self.critic_encoder = share_critic_encoder, critic_encoder
         action_dim = int(np.prod(action_space.shape))
 
-        self.encoder = self.make_encoder()  # the critics' (and, unless "separate", the actor's) encoder
-        if not share_critic_encoder:
+        # the critics' (and, unless "separate", the actor's) encoder
+        self.encoder = self.make_encoder() if critic_encoder else RawObservations(obs_dim)
+        if not share_critic_encoder and critic_encoder:
             self.encoder = PerCriticEncoder([self.encoder, *(self.make_encoder() for _ in range(n_critics - 1))])
         self.actor_encoder = self.make_encoder() if encoder_mode == "separate" else None
         features = self.encoder.features_dim
-        self.actor = GraphActor(features, action_dim, self.net_arch, activation_fn)
+        actor_features = (self.actor_encoder if self.actor_encoder is not None else self.encoder).features_dim
+        self.actor = GraphActor(actor_features, action_dim, self.net_arch, activation_fn)
         self.local_critic = LocalCritic(features, action_dim, self.net_arch, activation_fn, n_critics)
         self.global_critic = self.make_global_critic(features, action_dim)
         self.encoder_target = copy.deepcopy(self.encoder).requires_grad_(False)
@@ -245,6 +255,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
                     critic_graph_layers=self.critic_graph_layers, encoder_init=self.encoder_init,
                     residual=self.residual, skip=self.skip, critic_aggregation=self.critic_aggregation,
                     attention_heads=self.attention_heads, share_critic_encoder=self.share_critic_encoder,
+                    critic_encoder=self.critic_encoder,
                     optimizer_class=self.optimizer_class,
                     optimizer_kwargs=self.optimizer_kwargs)
         return data
