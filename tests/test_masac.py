@@ -33,6 +33,20 @@ def test_inputs_grow_with_n(n: int) -> None:
     assert sum(p.numel() for p in model.policy.parameters()) != sum(p.numel() for p in graph.policy.parameters())
 
 
+def test_critics_without_an_encoder_read_every_observation_and_action() -> None:
+    """critic_encoder=False: MASAC's global critic's first layer reads [o_i, o_others, a_i, a_others], its
+    local critic's [o_i, o_others, a_i]; the concatenation encoder is the actor's alone."""
+    env = make_vec_env("cover-3")
+    model = MASAC("MlpPolicy", env, policy_kwargs=dict(SMALL, encoder_mode="separate", critic_encoder=False), seed=0)
+    p, n = model.policy, 3
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    assert p.global_critic.q_nets[0][0].in_features == n * (obs_dim + act_dim)
+    assert p.local_critic.q_nets[0][0].in_features == n * obs_dim + act_dim
+    obs = th.as_tensor(np.random.default_rng(0).normal(size=(2, n, obs_dim)), dtype=th.float32)
+    assert th.equal(p.critic_features(obs), own_first(obs))
+    assert p.actor.latent[0].in_features == p.actor_encoder.features_dim == 32
+
+
 def test_save_load_round_trip_and_fixed_n(tmp_path) -> None:
     env = make_vec_env("cover-3", n_envs=2, seed=0)
     model = MASAC("MlpPolicy", env, policy_kwargs=SMALL, learning_starts=100, seed=0)

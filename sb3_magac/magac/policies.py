@@ -132,10 +132,10 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
     :param share_critic_encoder: the twin critics (global and local, critic k of each) read one encoder
         (default, the paper's Figure 2) or, ``False``, each its own (``PerCriticEncoder``), as SAC's twins
         own their whole networks. ``False`` needs ``encoder_mode="separate"`` (the actor keeps its own).
-    :param critic_encoder: ``False``: the critics read the raw observations (``RawObservations``), so the
-        first layer of each critic sees ``[o_j, a_j]`` as SAC's does (the global critic's graph, if any,
-        then mixes those embeddings); needs ``encoder_mode="separate"``: the encoder and its graph (K)
-        are the actor's alone.
+    :param critic_encoder: ``False``: the critics read the raw observations (``make_raw_observations``;
+        MASAC's: every agent's, concatenated), so the first layer of each critic sees ``[o_j, a_j]`` as
+        SAC's does (the global critic's graph, if any, then mixes those embeddings); needs
+        ``encoder_mode="separate"``: the encoder and its graph (K) are the actor's alone.
     """
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, lr_schedule: Schedule,
@@ -172,7 +172,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         action_dim = int(np.prod(action_space.shape))
 
         # the critics' (and, unless "separate", the actor's) encoder
-        self.encoder = self.make_encoder() if critic_encoder else RawObservations(obs_dim)
+        self.encoder = self.make_encoder() if critic_encoder else self.make_raw_observations()
         if not share_critic_encoder and critic_encoder:
             self.encoder = PerCriticEncoder([self.encoder, *(self.make_encoder() for _ in range(n_critics - 1))])
         self.actor_encoder = self.make_encoder() if encoder_mode == "separate" else None
@@ -204,6 +204,10 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         return StateEncoder(self.class_obs_dims, self.hidden_dim, self.n_graph_layers, self.activation_fn,
                             self.aggregation, init=self.encoder_init, residual=self.residual, skip=self.skip,
                             attention_heads=self.attention_heads)
+
+    def make_raw_observations(self) -> nn.Module:
+        """What the critics read with ``critic_encoder=False``: the observations as they are."""
+        return RawObservations(int(np.prod(self.observation_space.shape)))
 
     def make_global_critic(self, features_dim: int, action_dim: int) -> nn.Module:
         """The twin global critics ``Q_g(s_i, a)``, ``-> (n_critics, B, N)``: an action graph here."""

@@ -42,6 +42,20 @@ class ConcatEncoder(nn.Module):
         return self.net(own_first(obs))
 
 
+class ConcatObservations(nn.Module):
+    """``[o_i, o_others]`` as they are, ``(B, N, D) -> (B, N, N * D)``: MASAC's critics with
+    ``critic_encoder=False`` read every observation and action in their first layer."""
+
+    def __init__(self, obs_dim: int, n_agents: int) -> None:
+        super().__init__()
+        self.n_agents, self.features_dim = n_agents, n_agents * obs_dim
+
+    def forward(self, obs: th.Tensor, class_index: Sequence[th.Tensor] | None = None) -> th.Tensor:
+        if obs.shape[1] != self.n_agents:
+            raise ValueError(f"MASAC was built for {self.n_agents} agents, got {obs.shape[1]}")
+        return own_first(obs)
+
+
 class ConcatCritic(nn.Module):
     """Twin ``Q_g(s_i, [a_i, a_others])`` on the ``H + N * A`` concatenation: ``-> (n_critics, B, N)``."""
 
@@ -73,6 +87,9 @@ class MASACPolicy(GraphPolicy):
     def make_encoder(self) -> nn.Module:
         obs_dim = int(np.prod(self.observation_space.shape))
         return ConcatEncoder(obs_dim, self.n_agents_fixed, self.hidden_dim, self.activation_fn)
+
+    def make_raw_observations(self) -> nn.Module:
+        return ConcatObservations(int(np.prod(self.observation_space.shape)), self.n_agents_fixed)
 
     def make_global_critic(self, features_dim: int, action_dim: int) -> nn.Module:
         return ConcatCritic(features_dim, action_dim, self.n_agents_fixed, self.net_arch, self.activation_fn,
