@@ -76,10 +76,16 @@ cover-10:
 #   gamma 0.95 + attention aggregation -12.17 (twice the time), gamma 0.95 + ent_coef 0.01 -13.16,
 #   tag-3v1's entry (K=0) -31.24, cover-3's entry (K=0, attention critic) -29.56. Then 5 seeds, MASAC also
 #   at gamma 0.95 (sb3-magac benchmark --budget 1000): MAGAC -12.38 +- 0.72, MASAC -12.30 +- 0.81, a tie.
+# Since session 21 the critics read the raw observations (critic_encoder false; the actor keeps the K=3
+#   encoder, encoder_mode separate): 5 seeds at that budget (sb3-magac train --algo magac --env
+#   formation-3 -n 75000 --final-episodes 1000 --seed 0..4; docs/results.md) -11.03 +- 0.43 (+1.35 on the
+#   entry before, p = 0.004); MASAC given the same change -11.09 +- 0.44 (zoo/masac.yml): still a tie.
 # Issue 3 (H=64, gamma 0.95, K=3): -9.59 +- 4.33 after 125k env steps, seed 0 (the paper's MAGAC: -18.18).
 formation-3:
   <<: *table1
   gamma: 0.95
+  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 3, encoder_mode: separate,
+                  critic_encoder: false}
 
 # the paper's Table 1 at the paper's budget (not tuned here)
 formation-10:

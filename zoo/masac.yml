@@ -37,10 +37,15 @@ cover-10:
 #   one tuned entry against an untuned one: at 25k env steps, seed 0, 1000 evaluation episodes (session 8,
 #   sb3-magac train --algo masac --env formation-3 -n 75000 --eval-freq 0 --final-episodes 1000
 #   -params gamma:0.95) Table 1 -14.15, gamma 0.95 -12.66 (MAGAC: -12.77 -> -11.73). 5 seeds at that budget:
-#   -12.30 +- 0.81 (MAGAC -12.38 +- 0.72; docs/results.md).
+#   -12.30 +- 0.81 (MAGAC -12.38 +- 0.72; docs/results.md). Since session 21 MAGAC's change there too,
+#   critics that read every agent's raw observation and action (critic_encoder false, the concatenation
+#   encoder the actor's: encoder_mode separate): 5 seeds (sb3-magac train --algo masac --env formation-3
+#   -n 75000 --final-episodes 1000 --seed 0..4) -11.09 +- 0.44 (+1.21 on the entry before, p = 0.010;
+#   MAGAC with it -11.03 +- 0.43).
 formation-3:
   <<: *table1
   gamma: 0.95
+  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], encoder_mode: separate, critic_encoder: false}
 
 # the paper's Table 1 at the paper's budget (not tuned here)
 formation-10:
