@@ -72,11 +72,13 @@ def stop_signals() -> Iterator[None]:
         _State.active = False
 
 
-def _take_pending() -> int | None:
-    signum, _State.pending = _State.pending, None
-    if signum is not None:
-        _State.stopping = True
-    return signum
+def _leave_held(err: BaseException | None) -> None:
+    """Leave one ``held()`` block; leaving the outermost, raise the signal that waited (from ``err``)."""
+    _State.held -= 1
+    if _State.held or _State.pending is None:
+        return
+    signum, _State.pending, _State.stopping = _State.pending, None, True
+    raise Stopped(signum) from err
 
 
 @contextlib.contextmanager
@@ -90,13 +92,9 @@ def held() -> Iterator[None]:
     try:
         yield
     except BaseException as err:
-        _State.held -= 1
-        if not _State.held and (signum := _take_pending()) is not None:
-            raise Stopped(signum) from err
+        _leave_held(err)
         raise
-    _State.held -= 1
-    if not _State.held and (signum := _take_pending()) is not None:
-        raise Stopped(signum)
+    _leave_held(None)
 
 
 def exit_status(err: KeyboardInterrupt) -> int:

@@ -27,24 +27,10 @@ def own_first(x: th.Tensor) -> th.Tensor:
     return th.stack([x.roll(-i, dims=1).flatten(1) for i in range(n)], dim=1)
 
 
-class ConcatEncoder(nn.Module):
-    """``s_i = MLP([o_i, o_others])``: two layers of ``hidden_dim`` on the ``N * D`` concatenation."""
-
-    def __init__(self, obs_dim: int, n_agents: int, hidden_dim: int, activation_fn: type[nn.Module]) -> None:
-        super().__init__()
-        self.n_agents, self.features_dim = n_agents, hidden_dim
-        self.net = nn.Sequential(mlp(n_agents * obs_dim, [hidden_dim], hidden_dim, activation_fn), activation_fn())
-        orthogonal_init(self)
-
-    def forward(self, obs: th.Tensor, class_index: Sequence[th.Tensor] | None = None) -> th.Tensor:
-        if obs.shape[1] != self.n_agents:
-            raise ValueError(f"MASAC was built for {self.n_agents} agents, got {obs.shape[1]}")
-        return self.net(own_first(obs))
-
-
 class ConcatObservations(nn.Module):
-    """``[o_i, o_others]`` as they are, ``(B, N, D) -> (B, N, N * D)``: MASAC's critics with
-    ``critic_encoder=False`` read every observation and action in their first layer."""
+    """``[o_i, o_others]`` as they are, ``(B, N, D) -> (B, N, N * D)``: ``ConcatEncoder``'s input, and
+    what MASAC's critics with ``critic_encoder=False`` read (every observation and action in their first
+    layer)."""
 
     def __init__(self, obs_dim: int, n_agents: int) -> None:
         super().__init__()
@@ -54,6 +40,19 @@ class ConcatObservations(nn.Module):
         if obs.shape[1] != self.n_agents:
             raise ValueError(f"MASAC was built for {self.n_agents} agents, got {obs.shape[1]}")
         return own_first(obs)
+
+
+class ConcatEncoder(nn.Module):
+    """``s_i = MLP([o_i, o_others])``: two layers of ``hidden_dim`` on the ``N * D`` concatenation."""
+
+    def __init__(self, obs_dim: int, n_agents: int, hidden_dim: int, activation_fn: type[nn.Module]) -> None:
+        super().__init__()
+        self.concat, self.features_dim = ConcatObservations(obs_dim, n_agents), hidden_dim
+        self.net = nn.Sequential(mlp(n_agents * obs_dim, [hidden_dim], hidden_dim, activation_fn), activation_fn())
+        orthogonal_init(self)
+
+    def forward(self, obs: th.Tensor, class_index: Sequence[th.Tensor] | None = None) -> th.Tensor:
+        return self.net(self.concat(obs))
 
 
 class ConcatCritic(nn.Module):
