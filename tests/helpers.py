@@ -9,14 +9,16 @@ from sb3_magac.common.buffers import MultiAgentReplayBufferSamples
 from sb3_magac.experiment import RandomAgent, score
 
 
-def fixed_batch(model, batch: int = 8) -> MultiAgentReplayBufferSamples:
-    """A seeded joint batch of the model's shapes, for updates compared against a reference."""
-    g = th.Generator().manual_seed(1)
+def fixed_batch(model, batch: int = 8, seed: int = 1, per_agent: bool = False) -> MultiAgentReplayBufferSamples:
+    """A seeded joint batch of the model's shapes, for updates compared against a reference; ``per_agent``:
+    shaped as ``sample_per_agent``'s (a done flag per agent)."""
+    g = th.Generator().manual_seed(seed)
     n, d = model.num_agents, model.observation_space.shape[0]
     return MultiAgentReplayBufferSamples(
         observations=th.randn(batch, n, d, generator=g), actions=th.rand(batch, n, 5, generator=g) * 2 - 1,
         next_observations=th.randn(batch, n, d, generator=g),
-        dones=(th.rand(batch, 1, generator=g) < 0.3).float(), rewards=th.randn(batch, n, generator=g),
+        dones=(th.rand(batch, n if per_agent else 1, generator=g) < 0.3).float(),
+        rewards=th.randn(batch, n, generator=g),
         team_rewards=th.randn(batch, n, generator=g), individual_rewards=th.randn(batch, n, generator=g))
 
 

@@ -12,7 +12,7 @@ import pytest
 import torch as th
 from helpers import fixed_batch
 
-from sb3_magac import MAGAC
+from sb3_magac import MAGAC, MASAC
 from sb3_magac.common.graph import AttentionAggregation, aggregate_edges, aggregate_others
 from sb3_magac.magac.policies import GlobalCritic
 from sb3_magac.masac.policies import ConcatCritic
@@ -165,13 +165,21 @@ def test_env_without_layout_is_refused(maker: str) -> None:
         MAGAC("GraphPolicy", env)
 
 
-@pytest.mark.parametrize(("dual", "decay"), [(True, 0.999), (False, 0.999), (True, 1.0)])
-def test_train_losses_are_the_papers_equations(dual: bool, decay: float) -> None:
-    """One update against eqs. 9-16 written out; ``decay=1`` (w1 = 0) takes the path that skips Q_g in eq. 11."""
-    model = small_model(dual_critic=dual, ent_coef=0.05, gamma=0.9, decay=decay)
+@pytest.mark.parametrize(("dual", "decay", "local_batch"), [(True, 0.999, "joint"), (False, 0.999, "joint"),
+                                                           (True, 1.0, "joint"), (True, 0.999, "per_agent"),
+                                                           (True, 1.0, "per_agent")])
+def test_train_losses_are_the_papers_equations(dual: bool, decay: float, local_batch: str) -> None:
+    """One update against eqs. 9-16 written out; ``decay=1`` (w1 = 0) takes the path that skips Q_g in eq. 11.
+    ``local_batch="per_agent"``: eqs. 13-14 and eq. 10's term on their own batch, eq. 11 as the sum of
+    ``w1 (alpha log pi - Q_g)`` on the joint batch and ``w2 (alpha log pi - Q_i)`` on the per-agent one."""
+    per_agent = local_batch == "per_agent"
+    model = small_model(dual_critic=dual, ent_coef=0.05, gamma=0.9, decay=decay, local_batch=local_batch,
+                        policy_kwargs={**SMALL, "n_graph_layers": 0} if per_agent else dict(SMALL))
     model.learn(110)  # sets up the logger; learning_starts=100 -> at most a few updates
     data = fixed_batch(model)
+    local = fixed_batch(model, seed=2, per_agent=True) if per_agent else data
     model.replay_buffer.sample = lambda *a, **k: data  # type: ignore[method-assign]
+    model.replay_buffer.sample_per_agent = lambda *a, **k: local  # type: ignore[method-assign]
     pre = copy.deepcopy(model.policy)
     w2 = model.local_weight
     th.manual_seed(123)
@@ -180,26 +188,48 @@ def test_train_losses_are_the_papers_equations(dual: bool, decay: float) -> None
     post, alpha, gamma = model.policy, 0.05, 0.9
     th.manual_seed(123)
     with th.no_grad():
-        s = pre.encoder(data.observations)
-        a_pi, log_pi = pre.actor.action_log_prob(s)  # first draw: the actor at s
-        a_next, log_next = pre.actor.action_log_prob(pre.encoder(data.next_observations))  # second: at s'
-        s_next = pre.encoder_target(data.next_observations)
-        mask = 1 - data.dones
+        s, s_l = pre.encoder(data.observations), pre.encoder(local.observations)
+        if not (per_agent and decay == 1.0):  # the joint batch's actor term (w1 > 0), or the one batch
+            a_pi, log_pi = pre.actor.action_log_prob(s)  # first draw: the actor at s
+        if per_agent:
+            a_l, log_l = pre.actor.action_log_prob(s_l)
+        targets = []  # (s', a', log pi(a'|s')) of the joint batch, then of the local one
+        for batch in (data, local) if per_agent else (data,):
+            a_next, log_next = pre.actor.action_log_prob(pre.encoder(batch.next_observations))  # at s'
+            targets.append((pre.encoder_target(batch.next_observations), a_next, log_next))
 
-        def loss(critic, target, r):
-            y = r + gamma * mask * (target(s_next, a_next).min(0).values - alpha * log_next)  # eqs. 14 / 16
-            return sum(0.5 * ((q - y) ** 2).mean() for q in critic(s, data.actions))  # eqs. 13 / 15
+        def loss(critic, target, r, batch, s, s_next, a_next, log_next):
+            y = r + gamma * (1 - batch.dones) * (target(s_next, a_next).min(0).values - alpha * log_next)  # 14, 16
+            return sum(0.5 * ((q - y) ** 2).mean() for q in critic(s, batch.actions))  # eqs. 13 / 15
 
-        want_g = loss(pre.global_critic, pre.global_critic_target, data.team_rewards)
-        want_i = loss(pre.local_critic, pre.local_critic_target, data.individual_rewards)
-        q = (1 - w2) * post.global_critic(s, a_pi).min(0).values  # eqs. 10-11, after the critic step
-        if dual:
-            q = q + w2 * post.local_critic(s, a_pi).min(0).values  # eq. 9
-        want_actor = (alpha * log_pi - q).mean()
+        want_g = loss(pre.global_critic, pre.global_critic_target, data.team_rewards, data, s, *targets[0])
+        want_i = loss(pre.local_critic, pre.local_critic_target, local.individual_rewards, local, s_l,
+                      *targets[-1])
+        if per_agent:
+            want_actor = w2 * (alpha * log_l - post.local_critic(s_l, a_l).min(0).values).mean()
+            if decay < 1.0:
+                want_actor += (1 - w2) * (alpha * log_pi - post.global_critic(s, a_pi).min(0).values).mean()
+        else:
+            q = (1 - w2) * post.global_critic(s, a_pi).min(0).values  # eqs. 10-11, after the critic step
+            if dual:
+                q = q + w2 * post.local_critic(s, a_pi).min(0).values  # eq. 9
+            want_actor = (alpha * log_pi - q).mean()
     assert logged["train/global_critic_loss"] == pytest.approx(want_g.item(), rel=1e-5)
     assert logged["train/actor_loss"] == pytest.approx(want_actor.item(), rel=1e-5, abs=1e-6)
     if dual:
         assert logged["train/local_critic_loss"] == pytest.approx(want_i.item(), rel=1e-5)
+
+
+def test_local_batch_per_agent_is_refused_where_it_would_mix_agents() -> None:
+    """Unknown values, plain MAGAC (no local critic), encoders with graph layers and MASAC are refused."""
+    with pytest.raises(ValueError, match="unknown local_batch 'independent'"):
+        small_model(dual_critic=True, local_batch="independent")
+    with pytest.raises(ValueError, match="needs dual_critic=True"):
+        small_model(local_batch="per_agent")
+    with pytest.raises(ValueError, match=r"GraphPolicy read the others' too \(n_graph_layers=3"):
+        small_model(dual_critic=True, local_batch="per_agent")
+    with pytest.raises(ValueError, match="those of MASACPolicy read the others'"):
+        MASAC("MlpPolicy", make_vec_env("cover-3", seed=0), dual_critic=True, local_batch="per_agent")
 
 
 @pytest.mark.parametrize("decay", [0.0, -0.5, 1.5])

@@ -107,3 +107,23 @@ def test_replay_buffer_is_joint_and_saves(tmp_path) -> None:
     for key in MultiAgentReplayBuffer.ARRAYS:
         np.testing.assert_array_equal(getattr(other.replay_buffer, key), getattr(buf, key))
     other.learn(60)  # and it trains from the loaded buffer
+
+
+def test_per_agent_samples_draw_a_step_for_each_agent() -> None:
+    """``sample_per_agent``: agent j of a row is a stored transition of agent j (its obs, action, next obs and
+    rewards from one (step, copy)), and the agents of a row come from different steps."""
+    model = model_on(dual_critic=True)
+    model.learn(300)
+    buf = model.replay_buffer
+    batch = buf.sample_per_agent(64)
+    assert batch.observations.shape == (64, 3, 18) and batch.actions.shape == (64, 3, 5)
+    assert batch.dones.shape == (64, 3) and batch.individual_rewards.shape == (64, 3)
+    stored = buf.observations[: buf.pos]  # (T, copies, N, D)
+    steps = np.zeros((64, 3), dtype=int)
+    for b in range(64):
+        for j in range(3):
+            t, c = np.argwhere((stored[:, :, j] == batch.observations[b, j].numpy()).all(-1))[0]
+            steps[b, j] = t
+            for key in ("actions", "next_observations", "individual_rewards", "team_rewards"):
+                np.testing.assert_array_equal(getattr(batch, key)[b, j].numpy(), getattr(buf, key)[t, c, j])
+    assert (steps != steps[:, :1]).any(axis=1).mean() > 0.9  # joint rows would hold one step each

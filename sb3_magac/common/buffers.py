@@ -115,14 +115,33 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         upper = self.buffer_size if self.full else self.pos
         return self._get_samples(np.random.randint(0, upper, size=batch_size), env=env)
 
-    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None
-                     ) -> MultiAgentReplayBufferSamples:
+    def sample_per_agent(self, batch_size: int) -> MultiAgentReplayBufferSamples:
+        """``batch_size`` rows whose agent j comes from a (time, copy) of its own, drawn for each j.
+
+        Agent j's slot keeps agent j's transition (its class, its reward), but the N agents of a row are
+        not from one step: the batch holds ``batch_size * N`` independent agent-transitions, as SB3's SAC
+        samples slots, instead of ``batch_size`` steps of N correlated agents. Only what reads one agent at
+        a time may train on it (a local critic, an actor without graph layers); ``dones`` is ``(B, N)``.
+        """
+        upper = self.buffer_size if self.full else self.pos
+        shape = (batch_size, self.n_agents)
+        return self._get_samples(np.random.randint(0, upper, size=shape),
+                                 copies=np.random.randint(0, self.n_copies, size=shape))
+
+    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None,
+                     copies: np.ndarray | None = None) -> MultiAgentReplayBufferSamples:
+        """Rows ``batch_inds`` (B,) of random copies, or with ``(B, N)`` indices and copies, agent j of row
+        b from step ``batch_inds[b, j]`` of copy ``copies[b, j]``."""
         if env is not None:
             raise ValueError("VecNormalize is not supported with the joint replay buffer")
-        copies = np.random.randint(0, self.n_copies, size=len(batch_inds))
+        if copies is None:
+            copies = np.random.randint(0, self.n_copies, size=len(batch_inds))
         done = self.dones[batch_inds, copies] * (1.0 - self.timeouts[batch_inds, copies])
-        data = (self.observations[batch_inds, copies], self.actions[batch_inds, copies],
-                self.next_observations[batch_inds, copies], done[:, None],
-                self.rewards[batch_inds, copies], self.team_rewards[batch_inds, copies],
-                self.individual_rewards[batch_inds, copies])
+        if batch_inds.ndim == 1:
+            idx: tuple[np.ndarray, ...] = (batch_inds, copies)
+            done = done[:, None]
+        else:  # per agent: index the agent axis too
+            idx = (batch_inds, copies, np.arange(self.n_agents)[None, :])
+        data = (self.observations[idx], self.actions[idx], self.next_observations[idx], done,
+                self.rewards[idx], self.team_rewards[idx], self.individual_rewards[idx])
         return MultiAgentReplayBufferSamples(*(th.as_tensor(x, device=self.device) for x in data))

@@ -16,6 +16,7 @@ from ..common.sac import EntropyCoefMixin
 from .policies import GraphPolicy
 
 GLOBAL_REWARDS = ("team", "reward")
+LOCAL_BATCHES = ("joint", "per_agent")
 
 
 class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
@@ -38,6 +39,14 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         gradient through every ``Q_g(s_j, a)`` that ``a_i`` enters.
     :param global_reward: what the global critic learns: ``"team"`` (the VecEnv's ``team_reward`` info,
         DESIGN.md's table) or ``"reward"`` (the VecEnv reward: on cover, team + the agent's collisions).
+    :param local_batch: what the local critic (eq. 13) and the actor's local term (eq. 10) train on:
+        ``"joint"`` (default), the global critic's batch of ``batch_size`` steps of N agents each; or
+        ``"per_agent"``, a second batch whose agent j of each row comes from a step of its own
+        (``MultiAgentReplayBuffer.sample_per_agent``): ``batch_size * N`` independent agent-transitions, as
+        SB3's SAC samples its slots. The global critic (eq. 15) and the actor's global term (eq. 9) keep the
+        joint batch, each term of eq. 11 then weighting its own batch's entropy (``w1`` and ``w2``).
+        ``"per_agent"`` needs the dual critic and a policy whose features read one agent at a time
+        (``GraphPolicy`` with ``n_graph_layers=0``).
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"GraphPolicy": GraphPolicy}
@@ -48,18 +57,23 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                  tau: float = 0.005, gamma: float = 0.99, train_freq: int | tuple[int, str] = 1,
                  gradient_steps: int = 1, ent_coef: str | float = 0.02, target_entropy: str | float = "auto",
                  dual_critic: bool = False, decay: float = 0.999, global_reward: str = "team",
-                 detach_others: bool = False,
+                 detach_others: bool = False, local_batch: str = "joint",
                  target_update_interval: int = 1, policy_kwargs: dict[str, Any] | None = None,
                  stats_window_size: int = 100, tensorboard_log: str | None = None, verbose: int = 0,
                  seed: int | None = None, device: th.device | str = "auto", _init_setup_model: bool = True) -> None:
         if global_reward not in GLOBAL_REWARDS:
             raise ValueError(f"unknown global_reward {global_reward!r}; use one of {GLOBAL_REWARDS}")
+        if local_batch not in LOCAL_BATCHES:
+            raise ValueError(f"unknown local_batch {local_batch!r}; use one of {LOCAL_BATCHES}")
+        if local_batch == "per_agent" and not dual_critic:
+            raise ValueError("local_batch='per_agent' trains the local critic on its own batch: it needs "
+                             "dual_critic=True (MAGAC-DD)")
         if not 0.0 < decay <= 1.0:
             raise ValueError(f"decay must be in (0, 1] (eq. 12: w2 <- w2 * decay per gradient step), got {decay}; "
                              "1 keeps w2 = 1, 0.999 is the paper's")
         self.ent_coef, self.target_entropy = ent_coef, target_entropy
         self.dual_critic, self.decay, self.global_reward = dual_critic, decay, global_reward
-        self.detach_others = detach_others
+        self.detach_others, self.local_batch = detach_others, local_batch
         self.target_update_interval = target_update_interval
         self.local_weight = 1.0 if dual_critic else 0.0  # w2 (eq. 12); w1 = 1 - w2
         super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, buffer_size=buffer_size,
@@ -68,13 +82,23 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                          stats_window_size=stats_window_size, tensorboard_log=tensorboard_log, verbose=verbose,
                          seed=seed, device=device, sde_support=False, _init_setup_model=_init_setup_model)
 
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        if self.local_batch == "per_agent" and not self.policy.per_agent_features:
+            raise ValueError(f"local_batch='per_agent' mixes steps across agents, so agent j's features must read "
+                             f"agent j's observation alone; those of {type(self.policy).__name__} read the others' "
+                             f"too (n_graph_layers={self.policy.n_graph_layers}; MASAC's concatenation always): "
+                             "use GraphPolicy with n_graph_layers=0 (the global critic's graph, critic_graph_layers, "
+                             "stays) or local_batch='joint'")
+
     @property
     def global_weight(self) -> float:
         """w1 = 1 - w2 (eq. 12)."""
         return 1.0 - self.local_weight
 
     def train(self, gradient_steps: int, batch_size: int = 128) -> None:
-        """``gradient_steps`` updates of eqs. 9-16 on joint batches of ``batch_size`` (time, copy) samples."""
+        """``gradient_steps`` updates of eqs. 9-16 on joint batches of ``batch_size`` (time, copy) samples
+        (and, with ``local_batch="per_agent"``, per-agent batches for the local terms)."""
         self.policy.set_training_mode(True)
         p = self.policy
         optimizers = [p.actor_optimizer, p.critic_optimizer] + ([self.ent_coef_optimizer] if self.ent_coef_optimizer
@@ -84,14 +108,23 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                                                         "ent_coef", "ent_coef_loss")}
         for step in range(gradient_steps):
             data: MultiAgentReplayBufferSamples = self.replay_buffer.sample(batch_size)  # type: ignore[union-attr]
+            local = data
+            if self.local_batch == "per_agent":
+                local = self.replay_buffer.sample_per_agent(batch_size)  # type: ignore[union-attr]
             obs, next_obs, actions = data.observations, data.next_observations, data.actions  # (B, N, .)
             r_g = data.team_rewards if self.global_reward == "team" else data.rewards  # (B, N)
-            r_i, not_done = data.individual_rewards, 1.0 - data.dones  # (B, N), (B, 1)
 
             s = p.critic_features(obs)  # (B, N, H), (k, B, N, H) one per critic: serves actor and critics
-            s_pi = p.actor_features(obs, s)
-            a_pi, log_pi = p.actor.action_log_prob(s_pi)  # (B, N, A), (B, N)
-            alpha, ent_coef_loss = self._alpha(log_pi)
+            s_l = s if local is data else p.critic_features(local.observations)
+            # the actor's samples: the joint batch (eq. 9's term needs it), and with a per-agent local batch
+            # that one for eq. 10's term; w1 = 0 (decay 1) leaves the per-agent batch alone
+            a_pi = log_pi = a_l = log_l = None
+            if local is data or self.global_weight > 0.0:
+                a_pi, log_pi = p.actor.action_log_prob(p.actor_features(obs, s))  # (B, N, A), (B, N)
+            if local is not data:
+                a_l, log_l = p.actor.action_log_prob(p.actor_features(local.observations, s_l))
+            used = [x for x in (log_pi, log_l) if x is not None]
+            alpha, ent_coef_loss = self._alpha(used[0] if len(used) == 1 else th.cat(used))
             if (value := self._step_alpha(ent_coef_loss)) is not None:
                 logs["ent_coef_loss"].append(value)
 
@@ -100,32 +133,41 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                 s_next = p.target_features(next_obs)
                 # eq. 16: y_g = r_g + gamma [min_k Qbar_g^k(s'_i, a') - alpha log pi(a'_i|s'_i)]
                 q_g_next = p.global_critic_target(s_next, a_next).min(dim=0).values  # (B, N)
-                y_g = r_g + self.gamma * not_done * (q_g_next - alpha * log_next)
+                y_g = r_g + self.gamma * (1.0 - data.dones) * (q_g_next - alpha * log_next)
                 if self.dual_critic:
+                    if local is not data:
+                        a_next, log_next = p.actor.action_log_prob(p.actor_features(local.next_observations))
+                        s_next = p.target_features(local.next_observations)
                     # eq. 14: y_i = r_i + gamma [min_k Qbar_i^k(s'_i, a'_i) - alpha log pi(a'_i|s'_i)]
                     q_i_next = p.local_critic_target(s_next, a_next).min(dim=0).values
-                    y_i = r_i + self.gamma * not_done * (q_i_next - alpha * log_next)
+                    y_i = local.individual_rewards + self.gamma * (1.0 - local.dones) * (q_i_next - alpha * log_next)
 
             # eq. 15 (global) and eq. 13 (local): squared TD errors, one per twin critic
             critic_loss = global_loss = 0.5 * sum(F.mse_loss(q, y_g) for q in p.global_critic(s, actions))
             if self.dual_critic:  # plain MAGAC: the local critic is neither trained nor used
-                local_loss = 0.5 * sum(F.mse_loss(q, y_i) for q in p.local_critic(s, actions))
+                local_loss = 0.5 * sum(F.mse_loss(q, y_i) for q in p.local_critic(s_l, local.actions))
                 critic_loss = global_loss + local_loss
                 logs["local_critic_loss"].append(local_loss.item())
             p.critic_optimizer.zero_grad()
             critic_loss.backward()
             p.critic_optimizer.step()
 
-            # eqs. 9-11: actor loss = alpha log pi(a_i|s_i) - (w1 Q_g(s_i, a) + w2 Q_i(s_i, a_i)), a ~ pi
-            s_c = s.detach()
+            # eqs. 9-11: actor loss = alpha log pi(a_i|s_i) - (w1 Q_g(s_i, a) + w2 Q_i(s_i, a_i)), a ~ pi; with a
+            # per-agent local batch, w1 (alpha log pi - Q_g) on the joint batch + w2 (alpha log pi - Q_i) on it
             with p.frozen_critics():  # the gradient flows through the actions only
-                q_pi = th.zeros_like(log_pi)  # (B, N)
-                if self.global_weight > 0.0:  # w1 = 0 (w2 = 1: decay 1, or the first step) drops Q_g from eq. 11
-                    q_g = p.global_critic(s_c, a_pi, detach_others=self.detach_others)
-                    q_pi = self.global_weight * q_g.min(dim=0).values
-                if self.dual_critic:
-                    q_pi = q_pi + self.local_weight * p.local_critic(s_c, a_pi).min(dim=0).values
-                actor_loss = (alpha * log_pi - q_pi).mean()
+                terms = []  # (entropy weight, log pi, the Q terms) per batch the actor trains on
+                if a_pi is not None:
+                    s_c, q_pi = s.detach(), th.zeros_like(log_pi)  # (B, N)
+                    if self.global_weight > 0.0:  # w1 = 0 (w2 = 1: decay 1, or the first step) drops Q_g
+                        q_g = p.global_critic(s_c, a_pi, detach_others=self.detach_others)
+                        q_pi = self.global_weight * q_g.min(dim=0).values
+                    if self.dual_critic and local is data:
+                        q_pi = q_pi + self.local_weight * p.local_critic(s_c, a_pi).min(dim=0).values
+                    terms.append((1.0 if local is data else self.global_weight, log_pi, q_pi))
+                if a_l is not None:
+                    q_l = self.local_weight * p.local_critic(s_l.detach(), a_l).min(dim=0).values
+                    terms.append((self.local_weight, log_l, q_l))
+                actor_loss = sum((w * alpha * lp - q).mean() for w, lp, q in terms)
                 p.actor_optimizer.zero_grad()
                 actor_loss.backward()
             p.actor_optimizer.step()

@@ -229,6 +229,12 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
             critic_s = self.encoder(obs, self.class_index)
         return critic_s.detach() if self.encoder_mode == "critic" else critic_s
 
+    @property
+    def per_agent_features(self) -> bool:
+        """Whether the actor's and the critics' features of agent j read agent j's observation alone (no
+        graph layer in the encoders), so a batch may mix steps across agents (``local_batch="per_agent"``)."""
+        return self.n_graph_layers == 0
+
     def frozen_critics(self) -> contextlib.AbstractContextManager[None]:
         """No weight gradients for the critics inside (the actor loss needs only ``dQ/da``)."""
         return frozen([self.local_critic, self.global_critic])

@@ -94,6 +94,11 @@ class MASACPolicy(GraphPolicy):
         return ConcatCritic(features_dim, action_dim, self.n_agents_fixed, self.net_arch, self.activation_fn,
                             self.n_critics)
 
+    @property
+    def per_agent_features(self) -> bool:
+        """Never: agent i's features read every agent's observation (the concatenation)."""
+        return False
+
     def set_agent_layout(self, agent_classes: Sequence[int]) -> None:
         if len(agent_classes) not in (1, self.n_agents_fixed):  # 1: GraphPolicy's placeholder before the env
             raise ValueError(f"MASAC's networks are sized for {self.n_agents_fixed} agents (concatenated "
