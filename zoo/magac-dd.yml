@@ -98,6 +98,15 @@ tag-3v1: &tag3v1
 #   On session 15's entry M (+ detach_others, encoder_mode separate, net_arch [128]): decay 1.0 836.88,
 #   decay 0.9999 (w2 about 0.02 at the end) 216.06, decay 0.999 212.64 (seed 0): following the global
 #   critic (the team reward) is what held the predators back here.
+# Since session 22 the critics read the raw observations (critic_encoder: false, net_arch [128, 128]: the
+#   action enters each critic's first layer, SAC's critic; the actor keeps its encoder + one layer), which
+#   on tag-3v1 costs the lead (session 21's T: 218.67, 212.76 on seeds 0-1) but at 6 predators lifts the
+#   entry to SAC's level: at 3000 episodes (the command above + -params 'policy_kwargs:{net_arch: [128, 128],
+#   critic_encoder: false}') 1115.88, 1160.88 (seeds 0, 1: 1138.38 +- 285.89) against P2's (the entry before) 911.88, 977.10 on the same seeds;
+#   SAC 1164.42, 1151.10. Per-agent local batches (local_batch: per_agent) add nothing here (1117.32 on seed
+#   0 with these critics; 828.12, 828.42 with the entry before's): docs/results.md, session 22.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
+  policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
+                  critic_encoder: false}
