@@ -311,6 +311,47 @@ def test_critics_without_an_encoder_read_observation_and_action_in_their_first_l
         small_model(policy_kwargs=dict(SMALL, critic_encoder=False))
 
 
+def test_shared_critic_layer_is_one_layer_trained_by_both_critic_losses(tmp_path) -> None:
+    """share_critic_layer: local critic k's first layer is global critic k's embedding of [o_j, a_j], held
+    once by the critic optimizer, trained by the local loss (eq. 14) and the global one (eq. 16), and still
+    shared after save/load; the targets keep one copy each."""
+    pk = dict(SMALL, critic_encoder=False, encoder_mode="separate", share_critic_layer=True)
+    model = small_model(dual_critic=True, decay=1.0, policy_kwargs=pk)
+    p = model.policy
+    obs_dim, act_dim = p.observation_space.shape[0], p.action_space.shape[0]
+    for k in range(p.n_critics):
+        assert p.local_critic.q_nets[k][0] is p.global_critic.nets[k]["embed"]
+        assert p.local_critic_target.q_nets[k][0] is not p.global_critic_target.nets[k]["embed"]
+    held = [q for group in p.critic_optimizer.param_groups for q in group["params"]]
+    assert len(held) == len({id(q) for q in held})
+    assert {id(q) for q in held} == {id(q) for m in (p.local_critic, p.global_critic) for q in m.parameters()}
+    shared = p.global_critic.nets[0]["embed"][0].weight
+    obs = th.as_tensor(np.random.default_rng(0).normal(size=(4, 3, obs_dim)), dtype=th.float32)
+    a = th.as_tensor(np.random.default_rng(1).uniform(-1, 1, size=(4, 3, act_dim)), dtype=th.float32)
+    for critic in (p.local_critic, p.global_critic):  # each loss alone reaches the shared layer
+        p.critic_optimizer.zero_grad()
+        critic(p.critic_features(obs), a)[0].pow(2).mean().backward()
+        assert shared.grad is not None and shared.grad.abs().sum() > 0
+    p.critic_optimizer.zero_grad()
+    before = [c(obs, a).detach() for c in (p.local_critic, p.global_critic)]
+    with th.no_grad():
+        shared.add_(0.5)
+    for b, c in zip(before, (p.local_critic, p.global_critic)):
+        assert not th.allclose(b[0], c(obs, a)[0]) and th.equal(b[1], c(obs, a)[1])
+    start = shared.detach().clone()
+    model.learn(300)
+    assert not th.equal(shared, start)
+    model.save(tmp_path / "m.zip")
+    loaded = MAGAC.load(tmp_path / "m.zip")
+    lp = loaded.policy
+    assert lp.share_critic_layer and lp.local_critic.q_nets[1][0] is lp.global_critic.nets[1]["embed"]
+    assert th.equal(lp.local_critic.q_nets[0][0][0].weight, shared)
+    with pytest.raises(ValueError, match="share_critic_layer=True needs a hidden layer"):
+        small_model(policy_kwargs=dict(pk, net_arch=[]))
+    with pytest.raises(ValueError, match="share_critic_layer=True needs the graph's global critic"):
+        MASAC("MlpPolicy", make_vec_env("cover-3", n_envs=1, seed=0), policy_kwargs=pk, seed=0)
+
+
 def test_save_load_in_fresh_process(tmp_path) -> None:
     model = small_model(dual_critic=True)
     model.learn(300)

@@ -52,13 +52,22 @@ class GraphActor(nn.Module):
 
 
 class LocalCritic(nn.Module):
-    """Twin local critics ``Q_i(s_i, a_i)`` on individual rewards (eq. 13): ``-> (n_critics, B, N)``."""
+    """Twin local critics ``Q_i(s_i, a_i)`` on individual rewards (eq. 13): ``-> (n_critics, B, N)``.
+
+    :param first_layers: with ``share_critic_layer``, the global critics' embeddings of ``[s_j, a_j]``
+        (``GlobalCritic.first_layers``): local critic k reads global critic k's, then its own layers.
+    """
 
     def __init__(self, features_dim: int, action_dim: int, net_arch: Sequence[int],
-                 activation_fn: type[nn.Module], n_critics: int) -> None:
+                 activation_fn: type[nn.Module], n_critics: int,
+                 first_layers: Sequence[nn.Module] | None = None) -> None:
         super().__init__()
-        self.q_nets = nn.ModuleList(mlp(features_dim + action_dim, net_arch, 1, activation_fn)
-                                    for _ in range(n_critics))
+        if first_layers is None:
+            self.q_nets = nn.ModuleList(mlp(features_dim + action_dim, net_arch, 1, activation_fn)
+                                        for _ in range(n_critics))
+        else:
+            self.q_nets = nn.ModuleList(nn.Sequential(first, mlp(net_arch[0], net_arch[1:], 1, activation_fn))
+                                        for first in first_layers)
 
     def forward(self, s: th.Tensor, a: th.Tensor) -> th.Tensor:
         xs = critic_inputs(s, a, n=len(self.q_nets))
@@ -88,6 +97,11 @@ class GlobalCritic(nn.Module):
             })
             for _ in range(n_critics)
         )
+
+    @property
+    def first_layers(self) -> list[nn.Module]:
+        """Critic k's first layer, the embedding of node j's ``[s_j, a_j]`` (``share_critic_layer``)."""
+        return [net["embed"] for net in self.nets]
 
     def forward(self, s: th.Tensor, a: th.Tensor, detach_others: bool = False) -> th.Tensor:
         """``Q_g (n_critics, B, N)``. With ``detach_others`` ``Q_g(s_i, a)`` reads the other agents' nodes
@@ -136,6 +150,9 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         MASAC's: every agent's, concatenated), so the first layer of each critic sees ``[o_j, a_j]`` as
         SAC's does (the global critic's graph, if any, then mixes those embeddings); needs
         ``encoder_mode="separate"``: the encoder and its graph (K) are the actor's alone.
+    :param share_critic_layer: local critic k's first layer is global critic k's embedding of
+        ``[s_j, a_j]`` (one layer trained by eqs. 14 and 16), as the critics' shared encoder is with
+        ``critic_encoder=True`` but with the action inside; needs ``net_arch`` and the graph's global critic.
     """
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, lr_schedule: Schedule,
@@ -144,7 +161,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
                  activation_fn: type[nn.Module] = nn.ReLU, encoder_mode: str = "critic", n_critics: int = 2,
                  critic_graph_layers: int = 1, encoder_init: str = "orthogonal", residual: bool = False,
                  skip: bool = False, critic_aggregation: str | None = None, attention_heads: int = 4,
-                 share_critic_encoder: bool = True, critic_encoder: bool = True,
+                 share_critic_encoder: bool = True, critic_encoder: bool = True, share_critic_layer: bool = False,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None, use_sde: bool = False) -> None:
         super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
@@ -159,6 +176,8 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         if not critic_encoder and encoder_mode != "separate":
             raise ValueError(f"critic_encoder=False needs encoder_mode='separate' (got {encoder_mode!r}): the "
                              "critics then read the raw observations and the encoder is the actor's alone")
+        if share_critic_layer and not net_arch:
+            raise ValueError("share_critic_layer=True needs a hidden layer in net_arch (the shared first layer)")
         obs_dim = int(np.prod(observation_space.shape))
         self.class_obs_dims = list(class_obs_dims or [obs_dim])
         if max(self.class_obs_dims) > obs_dim:
@@ -169,6 +188,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         self.residual, self.skip = residual, skip
         self.critic_aggregation, self.attention_heads = critic_aggregation, attention_heads
         self.share_critic_encoder, self.critic_encoder = share_critic_encoder, critic_encoder
+        self.share_critic_layer = share_critic_layer
         action_dim = int(np.prod(action_space.shape))
 
         # the critics' (and, unless "separate", the actor's) encoder
@@ -179,8 +199,12 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         features = self.encoder.features_dim
         actor_features = (self.actor_encoder if self.actor_encoder is not None else self.encoder).features_dim
         self.actor = GraphActor(actor_features, action_dim, self.net_arch, activation_fn)
-        self.local_critic = LocalCritic(features, action_dim, self.net_arch, activation_fn, n_critics)
         self.global_critic = self.make_global_critic(features, action_dim)
+        if share_critic_layer and not isinstance(self.global_critic, GlobalCritic):
+            raise ValueError(f"share_critic_layer=True needs the graph's global critic, not "
+                             f"{type(self.global_critic).__name__} (its first layer reads every agent)")
+        first_layers = self.global_critic.first_layers if share_critic_layer else None
+        self.local_critic = LocalCritic(features, action_dim, self.net_arch, activation_fn, n_critics, first_layers)
         self.encoder_target = copy.deepcopy(self.encoder).requires_grad_(False)
         self.local_critic_target = copy.deepcopy(self.local_critic).requires_grad_(False)
         self.global_critic_target = copy.deepcopy(self.global_critic).requires_grad_(False)
@@ -194,6 +218,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         else:
             actor_params += list(self.actor_encoder.parameters())
             critic_params += list(self.encoder.parameters())
+        critic_params = list(dict.fromkeys(critic_params))  # a shared first layer once (share_critic_layer)
         self.actor_optimizer = optimizer_class(actor_params, lr=lr_schedule(1), **self.optimizer_kwargs)
         self.critic_optimizer = optimizer_class(critic_params, lr=lr_schedule(1), **self.optimizer_kwargs)
         self.set_agent_layout([0])
@@ -265,7 +290,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
                     critic_graph_layers=self.critic_graph_layers, encoder_init=self.encoder_init,
                     residual=self.residual, skip=self.skip, critic_aggregation=self.critic_aggregation,
                     attention_heads=self.attention_heads, share_critic_encoder=self.share_critic_encoder,
-                    critic_encoder=self.critic_encoder,
+                    critic_encoder=self.critic_encoder, share_critic_layer=self.share_critic_layer,
                     optimizer_class=self.optimizer_class,
                     optimizer_kwargs=self.optimizer_kwargs)
         return data
