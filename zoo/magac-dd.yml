@@ -102,8 +102,9 @@ tag-3v1: &tag3v1
 #   action enters each critic's first layer, SAC's critic; the actor keeps its encoder + one layer), which
 #   on tag-3v1 costs the lead (session 21's T: 218.67, 212.76 on seeds 0-1) but at 6 predators lifts the
 #   entry to SAC's level: at 3000 episodes (the command above + -params 'policy_kwargs:{net_arch: [128, 128],
-#   critic_encoder: false}') 1115.88, 1160.88 (seeds 0, 1: 1138.38 +- 285.89) against P2's (the entry before) 911.88, 977.10 on the same seeds;
-#   SAC 1164.42, 1151.10. Per-agent local batches (local_batch: per_agent) add nothing here (1117.32 on seed
+#   critic_encoder: false}') 1115.88, 1160.88, 1153.68 (seeds 0-2: 1143.48 +- 60.05; seed 2 in session 23) against P2's (the entry
+#   before) 911.88, 977.10 on seeds 0, 1; SAC 1164.42, 1151.10, 1178.04 (1164.52 +- 33.46, p = 0.28: a tie). Session 23: the
+#   global and local critics sharing their first layer (policy_kwargs share_critic_layer: true) score the same, 1132.66 +- 89.26. Per-agent local batches (local_batch: per_agent) add nothing here (1117.32 on seed
 #   0 with these critics; 828.12, 828.42 with the entry before's): docs/results.md, session 22.
 tag-6v2:
   <<: *tag3v1
