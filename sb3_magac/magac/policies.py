@@ -199,12 +199,15 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         features = self.encoder.features_dim
         actor_features = (self.actor_encoder if self.actor_encoder is not None else self.encoder).features_dim
         self.actor = GraphActor(actor_features, action_dim, self.net_arch, activation_fn)
+        # the local critic first: the seeded initialisation order of every model trained before the option
+        self.local_critic = LocalCritic(features, action_dim, self.net_arch, activation_fn, n_critics)
         self.global_critic = self.make_global_critic(features, action_dim)
-        if share_critic_layer and not isinstance(self.global_critic, GlobalCritic):
-            raise ValueError(f"share_critic_layer=True needs the graph's global critic, not "
-                             f"{type(self.global_critic).__name__} (its first layer reads every agent)")
-        first_layers = self.global_critic.first_layers if share_critic_layer else None
-        self.local_critic = LocalCritic(features, action_dim, self.net_arch, activation_fn, n_critics, first_layers)
+        if share_critic_layer:
+            if not isinstance(self.global_critic, GlobalCritic):
+                raise ValueError(f"share_critic_layer=True needs the graph's global critic, not "
+                                 f"{type(self.global_critic).__name__} (its first layer reads every agent)")
+            self.local_critic = LocalCritic(features, action_dim, self.net_arch, activation_fn, n_critics,
+                                            self.global_critic.first_layers)
         self.encoder_target = copy.deepcopy(self.encoder).requires_grad_(False)
         self.local_critic_target = copy.deepcopy(self.local_critic).requires_grad_(False)
         self.global_critic_target = copy.deepcopy(self.global_critic).requires_grad_(False)
