@@ -352,6 +352,23 @@ def test_shared_critic_layer_is_one_layer_trained_by_both_critic_losses(tmp_path
         MASAC("MlpPolicy", make_vec_env("cover-3", n_envs=1, seed=0), policy_kwargs=pk, seed=0)
 
 
+@pytest.mark.parametrize("pk, total", [
+    ({}, -105.2857691461818),
+    ({"n_graph_layers": 0, "encoder_mode": "separate", "critic_encoder": False, "net_arch": [128, 128]},
+     50.19630869747027),
+])
+def test_seeded_initial_weights_are_those_of_the_recorded_runs(pk: dict, total: float) -> None:
+    """A seeded model starts from the weights the recorded runs of docs/results.md started from (torch 2.13.0
+    CPU, one thread as conftest sets): building the networks in another order changes them all (b0751a3
+    moved the sum by 13, session 23). The tolerance passes float noise (torch's orthogonal init differs by
+    about 1e-4 here between one and two threads), not a reordering. If a change means to, update these
+    sums and say in docs/results.md which runs it affects."""
+    model = MAGAC("GraphPolicy", make_vec_env("cover-3", n_envs=1, seed=0), seed=0, dual_critic=True,
+                  policy_kwargs=pk)
+    got = sum(float(v.double().sum()) for v in model.policy.state_dict().values())
+    assert got == pytest.approx(total, rel=0, abs=1e-2)
+
+
 def test_save_load_in_fresh_process(tmp_path) -> None:
     model = small_model(dual_critic=True)
     model.learn(300)
