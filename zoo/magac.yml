@@ -61,9 +61,16 @@ cover-3: &cover3
 #   with the full observations -941.42 +- 24.51. Neither the global critic's graph nor the actor's helped
 #   here (probes G0, S2, K1; with this entry's critics, the graph over [o_j, a_j]: -769.56, seed 0). SAC
 #   is ahead in the mean (zoo/sac.yml: -661.70 +- 34.31; 29.4 ahead, p = 0.20).
+# Since session 24 batch 256 joint samples (2560 agent rows; 128 before): -666.90, -684.84, -661.48 =
+#   -671.07 +- 30.37 (seeds 0-2, the command above + -params batch_size:256, 745-878 s a run), +20.0 on the
+#   entry before (p = 0.34; +34, +28, -1.5 per seed), 9.4 behind SAC (p = 0.43). A joint sample holds all
+#   10 agents of one time step, so 128 of them are 128 time steps where SAC's 1280 rows are 1280; SAC does
+#   not gain from a larger batch (2560 rows: -661.45, seed 0). batch 512: -647.54 (seed 0, 1352 s);
+#   gamma 0.9 alone -771.96, cover-3's settings with this critic -685.31 (seed 0 each).
 cover-10:
   <<: *table1
   n_timesteps: 1250000
+  batch_size: 256
   global_reward: reward
   env_kwargs: {num_agent_neighbors: 2, num_landmark_neighbors: 3}
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
