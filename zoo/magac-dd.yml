@@ -107,6 +107,9 @@ tag-3v1: &tag3v1
 #   before) 911.88, 977.10 on seeds 0, 1; SAC 1164.42, 1151.10, 1178.04 (1164.52 +- 33.46, p = 0.28: a tie). Session 23: the
 #   global and local critics sharing their first layer (policy_kwargs share_critic_layer: true) score the same, 1132.66 +- 89.26. Per-agent local batches (local_batch: per_agent) add nothing here (1117.32 on seed
 #   0 with these critics; 828.12, 828.42 with the entry before's): docs/results.md, session 22.
+# Session 24: the actor moving over to the global critic (decay 0.9999, detach_others true; the global
+#   critic learns the individual reward, global_reward reward) 1189.44, 1178.04, 981.66 = 1116.38 +- 290.17
+#   (seeds 0-2), no better; without detach_others it collapses (tag-3v1 decay 0.9997: 60.84, seed 0).
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
