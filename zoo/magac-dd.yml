@@ -109,7 +109,9 @@ tag-3v1: &tag3v1
 #   0 with these critics; 828.12, 828.42 with the entry before's): docs/results.md, session 22.
 # Session 24: the actor moving over to the global critic (decay 0.9999, detach_others true; the global
 #   critic learns the individual reward, global_reward reward) 1189.44, 1178.04, 981.66 = 1116.38 +- 290.17
-#   (seeds 0-2), no better; without detach_others it collapses (tag-3v1 decay 0.9997: 60.84, seed 0).
+#   (seeds 0-2), no better; without detach_others it collapses (tag-3v1 decay 0.9997, seeds 0-2: 60.94 +- 53.96
+#   against 208.03 +- 11.55 with it, session 25). Session 25: a slower schedule (decay 0.99995, w2 about 0.15
+#   at the end, detach_others) 1179.96, 1039.02 (seeds 0-1), no better either.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000

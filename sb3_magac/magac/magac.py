@@ -36,7 +36,10 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         local critic reads (zoo/magac-dd.yml's tag entries; docs/results.md, session 16).
     :param detach_others: the actor loss's ``Q_g(s_i, a)`` reads the other agents' actions detached, so agent
         i's policy gradient comes from its own ``Q_g(s_i, a)`` only (MAAC's rule). Default ``False``: eq. 9's
-        gradient through every ``Q_g(s_j, a)`` that ``a_i`` enters.
+        gradient through every ``Q_g(s_j, a)`` that ``a_i`` enters. With ``global_reward="reward"`` and
+        ``decay < 1`` (the actor moving over to a global critic of individual rewards) set it ``True``: on
+        tag-3v1 eq. 9's gradient through the others' actions scored 60.94 +- 53.96, through ``a_i`` alone
+        208.03 +- 11.55 (3 seeds each; docs/results.md, session 25).
     :param global_reward: what the global critic learns: ``"team"`` (the VecEnv's ``team_reward`` info,
         DESIGN.md's table) or ``"reward"`` (the VecEnv reward: on cover, team + the agent's collisions).
     :param local_batch: what the local critic (eq. 13) and the actor's local term (eq. 10) train on:
