@@ -200,15 +200,14 @@ def checkpoint_wall_time(zip_path: Path | None) -> float:
 
 
 def load_model(algo: str, path: Path, env: Any = None, device: str = "auto", **kwargs: Any) -> BaseAlgorithm:
-    """``<Algo>.load`` with a one-line error for a file that is missing, not a zip, or truncated."""
+    """``<Algo>.load`` with a one-line error for a file that is missing, not a zip, truncated, or saved by
+    another algorithm (``check_model_zip``; SB3's ``SAC`` gets the same checks as the algorithms here)."""
     import zipfile
 
+    from .common.off_policy import check_model_zip
+
     cls, _ = algo_class(algo)
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"model file {path} not found")
-    if not zipfile.is_zipfile(path):
-        raise ValueError(f"{path} is not a model zip (corrupt or truncated?); train again or load another file")
+    path = check_model_zip(Path(path), cls.__name__)
     try:
         return cls.load(path, env=env, device=device, **kwargs)
     except (zipfile.BadZipFile, EOFError, KeyError, RuntimeError) as err:

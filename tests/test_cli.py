@@ -142,6 +142,14 @@ def test_train_continues_from_a_zip(trained: Path) -> None:
         assert ev["timesteps"].tolist() == [4500]
 
 
+def test_evaluate_with_the_wrong_algo_names_the_right_one(trained: Path) -> None:
+    for algo in ("masac", "sac"):  # SB3's SAC is checked by the same code as the algorithms here
+        res = cli("evaluate", "--algo", algo, "--model", "logs/magac/cover-3_1/cover-3.zip", "--n-episodes", "1",
+                  cwd=trained, timeout=120)
+        assert res.returncode == 2, (res.stdout, res.stderr)
+        assert "holds a MAGAC model, not a" in res.stderr and "--algo magac" in res.stderr, res.stderr
+
+
 def test_evaluate_on_another_n(trained: Path) -> None:
     """Transfer through the CLI: fixed-size observations run at another N; other sizes fail clearly."""
     po = ["--env-kwargs", "num_agent_neighbors:2", "num_landmark_neighbors:3"]

@@ -109,6 +109,26 @@ def test_replay_buffer_is_joint_and_saves(tmp_path) -> None:
     other.learn(60)  # and it trains from the loaded buffer
 
 
+def test_load_names_a_missing_corrupt_or_foreign_zip(tmp_path) -> None:
+    """Bad input to ``load`` gets a one-line error naming the problem, and the saved file is left as it was."""
+    from sb3_magac import MASAC
+
+    model = model_on()
+    model.save(tmp_path / "m")  # SB3 writes m.zip
+    saved = (tmp_path / "m.zip").read_bytes()
+    assert MAGAC.load(tmp_path / "m").algo_class == "MAGAC"  # the suffix is optional, as in SB3
+    with pytest.raises(FileNotFoundError, match="other.zip not found"):
+        MAGAC.load(tmp_path / "other.zip")
+    (tmp_path / "cut.zip").write_bytes(saved[: len(saved) // 2])
+    (tmp_path / "text.zip").write_text("not a zip")
+    for name in ("cut.zip", "text.zip"):
+        with pytest.raises(ValueError, match=f"{name} is not a model zip"):
+            MAGAC.load(tmp_path / name)
+    with pytest.raises(ValueError, match="holds a MAGAC model, not a MASAC one: load it with MAGAC.load"):
+        MASAC.load(tmp_path / "m.zip")
+    assert (tmp_path / "m.zip").read_bytes() == saved
+
+
 def test_per_agent_samples_draw_a_step_for_each_agent() -> None:
     """``sample_per_agent``: agent j of a row is a stored transition of agent j (its obs, action, next obs and
     rewards from one (step, copy)), and the agents of a row come from different steps."""

@@ -7,9 +7,14 @@ model to another number of agents when the class observation sizes match.
 
 from __future__ import annotations
 
+import io
+import json
+import os
 import warnings
+import zipfile
 from dataclasses import dataclass
-from typing import Any
+from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 from gymnasium import spaces
@@ -19,6 +24,8 @@ from stable_baselines3.common.utils import check_for_correct_spaces
 from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 
 from .buffers import MultiAgentReplayBuffer
+
+SelfMultiAgentAlgorithm = TypeVar("SelfMultiAgentAlgorithm", bound="MultiAgentOffPolicyAlgorithm")
 
 HOW_TO_WRAP = ("wrap it with sb3_magac.wrappers.make_vec_env('cover-3') (an mpe2 scenario) or "
                "sb3_magac.wrappers.MultiAgentVecEnv(lambda: my_parallel_env(), n_envs) (any PettingZoo "
@@ -68,6 +75,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
     def __init__(self, policy: Any, env: GymEnv | str | None, learning_rate: Any,
                  policy_kwargs: dict[str, Any] | None = None, _init_setup_model: bool = True,
                  **kwargs: Any) -> None:
+        self.algo_class = type(self).__name__  # saved in the zip's data, so load() can name a mismatch
         policy_kwargs = dict(policy_kwargs or {})
         if env is not None:
             self.layout = AgentLayout.of(env)
@@ -77,6 +85,21 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
                          replay_buffer_class=MultiAgentReplayBuffer, **kwargs)
         if _init_setup_model:
             self._setup_model()
+
+    @classmethod
+    def load(cls: type[SelfMultiAgentAlgorithm], path: str | os.PathLike[str] | io.BufferedIOBase,
+             env: GymEnv | None = None, device: Any = "auto", custom_objects: dict[str, Any] | None = None,
+             print_system_info: bool = False, force_reset: bool = True, **kwargs: Any) -> SelfMultiAgentAlgorithm:
+        """SB3's ``load``, with one-line errors that name the problem: a missing file, a file that is not a
+        complete model zip (corrupt, truncated, another format), or a zip saved by another algorithm."""
+        if isinstance(path, (str, os.PathLike)):
+            path = check_model_zip(Path(path), cls.__name__)
+        try:
+            return super().load(path, env=env, device=device, custom_objects=custom_objects,
+                                print_system_info=print_system_info, force_reset=force_reset, **kwargs)
+        except (zipfile.BadZipFile, EOFError, AssertionError, KeyError, RuntimeError) as err:
+            raise ValueError(f"cannot load {path} as a {cls.__name__} model ({type(err).__name__}: {err}); is it "
+                             "corrupt, or saved by another algorithm? Load another file or train again") from None
 
     @property
     def num_agents(self) -> int:
@@ -126,3 +149,30 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         """Count each episode once (every slot of a copy reports the same ``episode``)."""
         n = self.layout.num_agents
         super()._update_info_buffer(infos[::n], None if dones is None else dones[::n])
+
+
+def check_model_zip(path: Path, algo: str) -> Path:
+    """The model zip at ``path`` (or ``path`` + ``.zip``, as SB3's ``save`` names it), checked before loading.
+
+    :raises FileNotFoundError: neither file exists.
+    :raises ValueError: not a zip with SB3's ``data`` entry, or saved by an algorithm other than ``algo``
+        (zips saved before the ``algo_class`` entry existed skip that check).
+    """
+    if not path.is_file():
+        with_suffix = path.with_name(path.name + ".zip")
+        if path.suffix == ".zip" or not with_suffix.is_file():
+            raise FileNotFoundError(f"model file {path} not found; check the path (save() writes <name>.zip)")
+        path = with_suffix
+    fix = "load another file or train again"
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"{path} is not a model zip (corrupt, truncated or another format); {fix}")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data"))
+    except (zipfile.BadZipFile, KeyError, ValueError, EOFError) as err:
+        raise ValueError(f"{path} is not a complete model zip ({type(err).__name__}: {err}); {fix}") from None
+    saved = data.get("algo_class") if isinstance(data, dict) else None
+    if isinstance(saved, str) and saved != algo:
+        raise ValueError(f"{path} holds a {saved} model, not a {algo} one: load it with {saved}.load "
+                         f"(sb3-magac: --algo {saved.lower()})")
+    return path
