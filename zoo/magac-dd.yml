@@ -111,7 +111,7 @@ tag-3v1: &tag3v1
 #   critic learns the individual reward, global_reward reward) 1189.44, 1178.04, 981.66 = 1116.38 +- 290.17
 #   (seeds 0-2), no better; without detach_others it collapses (tag-3v1 decay 0.9997, seeds 0-2: 60.94 +- 53.96
 #   against 208.03 +- 11.55 with it, session 25). Session 25: a slower schedule (decay 0.99995, w2 about 0.15
-#   at the end, detach_others) 1179.96, 1039.02 (seeds 0-1), no better either.
+#   at the end, detach_others) 1179.96, 1039.02, 1120.08 = 1113.02 +- 175.71 (seeds 0-2), no better either.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000

@@ -67,6 +67,7 @@ cover-3: &cover3
 #   10 agents of one time step, so 128 of them are 128 time steps where SAC's 1280 rows are 1280; SAC does
 #   not gain from a larger batch (2560 rows: -661.45, seed 0). batch 512: -647.54, -684.72, -670.96 =
 #   -667.74 +- 46.70 (seeds 0-2, sessions 24-25, 1068-1352 s a run): the same as 256 (p = 0.81), slower;
+#   gradient_steps 2 -663.72 (seed 0, 1138 s);
 #   gamma 0.9 alone -771.96, cover-3's settings with this critic -685.31 (seed 0 each).
 cover-10:
   <<: *table1
