@@ -42,7 +42,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
 from .common.evaluation import ScoreLogCallback, confidence_interval, episode_scores
-from .common.off_policy import AgentLayout, MultiAgentOffPolicyAlgorithm
+from .common.off_policy import AgentLayout, MultiAgentOffPolicyAlgorithm, load_checked
 from .hyperparams import ZooError, algo_class, check_entry, hyperparams_for, merge, split_entry
 from .stopping import held
 from .wrappers import make_vec_env
@@ -201,18 +201,11 @@ def checkpoint_wall_time(zip_path: Path | None) -> float:
 
 def load_model(algo: str, path: Path, env: Any = None, device: str = "auto", **kwargs: Any) -> BaseAlgorithm:
     """``<Algo>.load`` with a one-line error for a file that is missing, not a zip, truncated, or saved by
-    another algorithm (``check_model_zip``; SB3's ``SAC`` gets the same checks as the algorithms here)."""
-    import zipfile
-
-    from .common.off_policy import check_model_zip
-
+    another algorithm: the algorithms here check in their own ``load``, SB3's ``SAC`` through ``load_checked``."""
     cls, _ = algo_class(algo)
-    path = check_model_zip(Path(path), cls.__name__)
-    try:
-        return cls.load(path, env=env, device=device, **kwargs)
-    except (zipfile.BadZipFile, EOFError, KeyError, RuntimeError) as err:
-        raise ValueError(f"cannot load {path} as a {algo} model ({type(err).__name__}: {err}); "
-                         f"is it corrupt, or saved by another algorithm (--algo)?") from None
+    if issubclass(cls, MultiAgentOffPolicyAlgorithm):
+        return cls.load(Path(path), env=env, device=device, **kwargs)
+    return load_checked(cls.load, cls.__name__, Path(path), env=env, device=device, **kwargs)
 
 
 # ------------------------------------------------------------------------------------------------ callbacks

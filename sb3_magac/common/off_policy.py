@@ -12,6 +12,7 @@ import json
 import os
 import warnings
 import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
@@ -26,6 +27,7 @@ from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 from .buffers import MultiAgentReplayBuffer
 
 SelfMultiAgentAlgorithm = TypeVar("SelfMultiAgentAlgorithm", bound="MultiAgentOffPolicyAlgorithm")
+T = TypeVar("T")
 
 HOW_TO_WRAP = ("wrap it with sb3_magac.wrappers.make_vec_env('cover-3') (an mpe2 scenario) or "
                "sb3_magac.wrappers.MultiAgentVecEnv(lambda: my_parallel_env(), n_envs) (any PettingZoo "
@@ -92,14 +94,8 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
              print_system_info: bool = False, force_reset: bool = True, **kwargs: Any) -> SelfMultiAgentAlgorithm:
         """SB3's ``load``, with one-line errors that name the problem: a missing file, a file that is not a
         complete model zip (corrupt, truncated, another format), or a zip saved by another algorithm."""
-        if isinstance(path, (str, os.PathLike)):
-            path = check_model_zip(Path(path), cls.__name__)
-        try:
-            return super().load(path, env=env, device=device, custom_objects=custom_objects,
-                                print_system_info=print_system_info, force_reset=force_reset, **kwargs)
-        except (zipfile.BadZipFile, EOFError, AssertionError, KeyError, RuntimeError) as err:
-            raise ValueError(f"cannot load {path} as a {cls.__name__} model ({type(err).__name__}: {err}); is it "
-                             "corrupt, or saved by another algorithm? Load another file or train again") from None
+        return load_checked(super().load, cls.__name__, path, env=env, device=device, custom_objects=custom_objects,
+                            print_system_info=print_system_info, force_reset=force_reset, **kwargs)
 
     @property
     def num_agents(self) -> int:
@@ -149,6 +145,19 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         """Count each episode once (every slot of a copy reports the same ``episode``)."""
         n = self.layout.num_agents
         super()._update_info_buffer(infos[::n], None if dones is None else dones[::n])
+
+
+def load_checked(load: Callable[..., T], algo: str, path: str | os.PathLike[str] | io.BufferedIOBase,
+                 **kwargs: Any) -> T:
+    """``load(path, **kwargs)`` (an SB3 ``load``) after ``check_model_zip``, with what SB3 raises on a zip
+    that passed the check but does not fit (a damaged entry, another algorithm's weights) as one ``ValueError``."""
+    if isinstance(path, (str, os.PathLike)):
+        path = check_model_zip(Path(path), algo)
+    try:
+        return load(path, **kwargs)
+    except (zipfile.BadZipFile, EOFError, AssertionError, KeyError, RuntimeError) as err:
+        raise ValueError(f"cannot load {path} as a {algo} model ({type(err).__name__}: {err}); is it corrupt, or "
+                         "saved by another algorithm (--algo)? Load another file or train again") from None
 
 
 def check_model_zip(path: Path, algo: str) -> Path:
