@@ -1,0 +1,91 @@
+"""How high can a formation-N score go? Centralized scripted controllers on the benchmark's own score.
+
+    python benchmarks/formation_scripted.py [--env formation-3] [--episodes 1000] [--gains 10:2 15:3]
+
+Each controller sees the whole world (every agent's position and velocity), which no learned actor here
+does in that form, and steers each agent to a slot of the ring of radius 0.5 around the landmark with a
+PD force ``kp * (slot - p) - kd * v`` clipped to the action box. Slots are assigned by a Hungarian
+matching of agents to the ring's N points, the ring turned either as mpe2's reward anchors it (at the
+agent of smallest angle, ``anchor``) or to the turn of least summed distance (60 turns searched,
+``best-turn``). The score is the one every table reports (formation: ``N * sum_t shared``, summed from the
+wrapped env's ``score`` over the agents and the 25 steps of an episode), over ``--episodes`` seeded
+episodes, mean and 95% CI. ../shared/REFERENCE.md's scripted bar (-10.4 on formation-3) is one such
+controller; this script shows how far the best of a small grid of them gets.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from sb3_magac.wrappers import make_parallel_env
+
+RADIUS = 0.5  # mpe2 simple_formation's TARGET_RADIUS
+
+
+def ring(center: np.ndarray, n: int, turn: float) -> np.ndarray:
+    """The N slots of the ring around ``center``, the first at angle ``turn``: ``(N, 2)``."""
+    angles = turn + 2 * np.pi * np.arange(n) / n
+    return center + RADIUS * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
+def assigned_slots(pos: np.ndarray, center: np.ndarray, mode: str) -> np.ndarray:
+    """Each agent's slot ``(N, 2)``: Hungarian matching to the ring turned by ``mode``."""
+    n = len(pos)
+    rel = pos - center
+    if mode == "anchor":  # as mpe2's reward turns it: at the agent of smallest angle in [0, 2 pi)
+        turns = [float(np.min(np.mod(np.arctan2(rel[:, 1], rel[:, 0]), 2 * np.pi)))]
+    else:
+        turns = list(np.linspace(0, 2 * np.pi / n, 60, endpoint=False))
+    best: tuple[float, np.ndarray] | None = None
+    for turn in turns:
+        slots = ring(center, n, turn)
+        dist = np.linalg.norm(pos[:, None] - slots[None], axis=-1)
+        rows, cols = linear_sum_assignment(dist)
+        if best is None or dist[rows, cols].sum() < best[0]:
+            best = (float(dist[rows, cols].sum()), slots[cols])
+    assert best is not None
+    return best[1]
+
+
+def episode_scores(env_id: str, episodes: int, kp: float, kd: float, mode: str, seed: int) -> np.ndarray:
+    """The score of each of ``episodes`` episodes (seeds ``seed``, ``seed + 1``, ...) under one controller."""
+    env = make_parallel_env(env_id)
+    world = env.unwrapped.world
+    scores = np.zeros(episodes)
+    for ep in range(episodes):
+        env.reset(seed=seed + ep)
+        while env.agents:
+            pos = np.array([a.state.p_pos for a in world.agents])
+            vel = np.array([a.state.p_vel for a in world.agents])
+            force = np.clip(kp * (assigned_slots(pos, world.landmarks[0].state.p_pos, mode) - pos) - kd * vel, -1, 1)
+            # continuous MPE actions [noop, left, right, down, up] in [0, 1]: x force = right - left
+            actions = {name: np.array([0, max(-fx, 0), max(fx, 0), max(-fy, 0), max(fy, 0)], dtype=np.float32)
+                       for name, (fx, fy) in zip(env.agents, force, strict=True)}
+            _, _, _, _, infos = env.step(actions)
+            scores[ep] += sum(info["score"] for info in infos.values())
+    return scores
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", default="formation-3")
+    parser.add_argument("--episodes", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--gains", nargs="+", default=["5:1", "10:2", "15:3", "20:4"], help="kp:kd pairs")
+    args = parser.parse_args()
+    if not args.env.startswith("formation-"):
+        parser.error(f"--env must be a formation-N id, got {args.env!r}")
+    print(f"| controller | kp | kd | {args.env} score ({args.episodes} episodes) |\n|---|---:|---:|---|")
+    for mode in ("anchor", "best-turn"):
+        for gains in args.gains:
+            kp, kd = (float(g) for g in gains.split(":"))
+            s = episode_scores(args.env, args.episodes, kp, kd, mode, args.seed)
+            ci = 1.96 * s.std(ddof=1) / np.sqrt(len(s))
+            print(f"| {mode} | {kp:g} | {kd:g} | {s.mean():.2f} ± {ci:.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
