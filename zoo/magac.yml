@@ -69,6 +69,9 @@ cover-3: &cover3
 #   -667.74 +- 46.70 (seeds 0-2, sessions 24-25, 1068-1352 s a run): the same as 256 (p = 0.81), slower;
 #   gradient_steps 2 -663.72 (seed 0, 1138 s);
 #   gamma 0.9 alone -771.96, cover-3's settings with this critic -685.31 (seed 0 each).
+# At the paper's budget (sb3-magac benchmark --algos magac sac --envs cover-10 --seeds 0 1 2 --budget paper,
+#   session 26): -547.73, -539.09, -513.95 = -533.59 +- 43.59 (2933-3246 s a run); SAC -594.75 +- 142.06
+#   (-550.53, -574.40, -659.32): 61.2 ahead in the mean (p = 0.20), inside SAC's CI.
 cover-10:
   <<: *table1
   n_timesteps: 1250000

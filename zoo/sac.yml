@@ -25,7 +25,9 @@ cover-3:
 # With fixed-size observations (2 nearest agents, 3 nearest landmarks) since session 19, as MAGAC's
 #   cover-10 entry: 1000 episodes (sb3-magac train --algo sac --env cover-10 -n 250000 --env-kwargs
 #   num_agent_neighbors:2 num_landmark_neighbors:3 --final-episodes 1000) -658.82 / -649.55 (seeds 0, 1) against
-#   -1001.52 (seed 0) with the full observations (docs/results.md).
+#   -1001.52 (seed 0) with the full observations (docs/results.md). At the paper's budget (sb3-magac benchmark
+#   --algos magac sac --envs cover-10 --seeds 0 1 2 --budget paper, session 26): -550.53, -574.40, -659.32 =
+#   -594.75 +- 142.06 (seed 2 stalled near -660 from 62.5k env steps on; 1758-2102 s a run).
 cover-10:
   <<: *table1
   n_timesteps: 1250000
