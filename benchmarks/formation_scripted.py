@@ -9,8 +9,8 @@ matching of agents to the ring's N points, the ring turned either as mpe2's rewa
 agent of smallest angle, ``anchor``) or to the turn of least summed distance (60 turns searched,
 ``best-turn``). The score is the one every table reports (formation: ``N * sum_t shared``, summed from the
 wrapped env's ``score`` over the agents and the 25 steps of an episode), over ``--episodes`` seeded
-episodes, mean and 95% CI. ../shared/REFERENCE.md's scripted bar (-10.4 on formation-3) is one such
-controller; this script shows how far the best of a small grid of them gets.
+episodes, mean and 95% CI (the tables' Student-t). ../shared/REFERENCE.md's scripted bar (-10.4 on
+formation-3) is one such controller; this script shows how far the best of a small grid of them gets.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import argparse
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from sb3_magac.common.evaluation import confidence_interval
 from sb3_magac.wrappers import make_parallel_env
 
 RADIUS = 0.5  # mpe2 simple_formation's TARGET_RADIUS
@@ -83,8 +84,7 @@ def main() -> None:
         for gains in args.gains:
             kp, kd = (float(g) for g in gains.split(":"))
             s = episode_scores(args.env, args.episodes, kp, kd, mode, args.seed)
-            ci = 1.96 * s.std(ddof=1) / np.sqrt(len(s))
-            print(f"| {mode} | {kp:g} | {kd:g} | {s.mean():.2f} ± {ci:.2f} |", flush=True)
+            print(f"| {mode} | {kp:g} | {kd:g} | {s.mean():.2f} ± {confidence_interval(s):.2f} |", flush=True)
 
 
 if __name__ == "__main__":
