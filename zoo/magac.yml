@@ -71,7 +71,9 @@ cover-3: &cover3
 #   gamma 0.9 alone -771.96, cover-3's settings with this critic -685.31 (seed 0 each).
 # At the paper's budget (sb3-magac benchmark --algos magac sac --envs cover-10 --seeds 0 1 2 --budget paper,
 #   session 26): -547.73, -539.09, -513.95 = -533.59 +- 43.59 (2933-3246 s a run); SAC -594.75 +- 142.06
-#   (-550.53, -574.40, -659.32): 61.2 ahead in the mean (p = 0.20), inside SAC's CI.
+#   (-550.53, -574.40, -659.32): 61.2 ahead in the mean (p = 0.20), inside SAC's CI. With seeds 3 and 4
+#   (--seeds 0 1 2 3 4, session 27: -629.69, -519.36): -549.96 +- 57.94 vs SAC -580.65 +- 58.19, 30.7 ahead
+#   (p = 0.33), a tie.
 cover-10:
   <<: *table1
   n_timesteps: 1250000

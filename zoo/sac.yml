@@ -27,7 +27,8 @@ cover-3:
 #   num_agent_neighbors:2 num_landmark_neighbors:3 --final-episodes 1000) -658.82 / -649.55 (seeds 0, 1) against
 #   -1001.52 (seed 0) with the full observations (docs/results.md). At the paper's budget (sb3-magac benchmark
 #   --algos magac sac --envs cover-10 --seeds 0 1 2 --budget paper, session 26): -550.53, -574.40, -659.32 =
-#   -594.75 +- 142.06 (seed 2 stalled near -660 from 62.5k env steps on; 1758-2102 s a run).
+#   -594.75 +- 142.06 (seed 2 stalled near -660 from 62.5k env steps on; 1758-2102 s a run). With seeds 3
+#   and 4 (--seeds 0 1 2 3 4, session 27: -540.05, -578.93): -580.65 +- 58.19, MAGAC -549.96 +- 57.94.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
