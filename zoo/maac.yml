@@ -27,7 +27,7 @@ cover-3:
 #   agents, 3 nearest landmarks) since session 19, as MAGAC's and SAC's cover-10 entries: 1000 episodes
 #   (sb3-magac train --algo maac --env cover-10 -n 250000 --env-kwargs num_agent_neighbors:2
 #   num_landmark_neighbors:3 --final-episodes 1000) -700.38 (seed 0) against -909.72 with the full
-#   observations (docs/results.md).
+#   observations (docs/results.md); seeds 1, 2 (session 27) -668.10, -706.57: -691.68 +- 51.31.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
