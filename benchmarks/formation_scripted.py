@@ -22,6 +22,7 @@ from scipy.optimize import linear_sum_assignment
 
 from sb3_magac.common.evaluation import confidence_interval
 from sb3_magac.wrappers import make_parallel_env
+from sb3_magac.wrappers.scripted import planar_action
 
 RADIUS = 0.5  # mpe2 simple_formation's TARGET_RADIUS
 
@@ -62,9 +63,7 @@ def episode_scores(env_id: str, episodes: int, kp: float, kd: float, mode: str, 
             pos = np.array([a.state.p_pos for a in world.agents])
             vel = np.array([a.state.p_vel for a in world.agents])
             force = np.clip(kp * (assigned_slots(pos, world.landmarks[0].state.p_pos, mode) - pos) - kd * vel, -1, 1)
-            # continuous MPE actions [noop, left, right, down, up] in [0, 1]: x force = right - left
-            actions = {name: np.array([0, max(-fx, 0), max(fx, 0), max(-fy, 0), max(fy, 0)], dtype=np.float32)
-                       for name, (fx, fy) in zip(env.agents, force, strict=True)}
+            actions = {name: planar_action(f) for name, f in zip(env.agents, force, strict=True)}
             _, _, _, _, infos = env.step(actions)
             scores[ep] += sum(info["score"] for info in infos.values())
     return scores

@@ -17,6 +17,13 @@ from pettingzoo.utils.env import ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
 
+def planar_action(force: np.ndarray) -> np.ndarray:
+    """mpe2's continuous action ``[no_action, left, right, down, up]`` for a 2-D force ``(fx, fy)``:
+    left / right carry its -x / +x part, down / up its -y / +y part (mpe2 moves by right - left, up - down)."""
+    fx, fy = float(force[0]), float(force[1])
+    return np.array([0.0, max(-fx, 0.0), max(fx, 0.0), max(-fy, 0.0), max(fy, 0.0)], dtype=np.float32)
+
+
 class ScriptedPolicy:
     """A policy for one non-learning agent: ``act(agent, observation, env) -> action``."""
 
@@ -65,10 +72,7 @@ class FleePolicy(ScriptedPolicy):
             direction = away / (np.linalg.norm(away) + 1e-8)
         out = np.abs(me.state.p_pos) > self.wall
         direction[out] -= np.sign(me.state.p_pos[out])  # steer back inside
-        action = np.zeros(self.action_space.shape, dtype=np.float32)
-        action[1], action[2] = max(-direction[0], 0.0), max(direction[0], 0.0)
-        action[3], action[4] = max(-direction[1], 0.0), max(direction[1], 0.0)
-        return np.clip(action, self.action_space.low, self.action_space.high)
+        return np.clip(planar_action(direction), self.action_space.low, self.action_space.high)
 
 
 PREY_POLICIES: dict[str, type[ScriptedPolicy]] = {"random": RandomPolicy, "flee": FleePolicy}
