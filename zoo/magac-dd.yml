@@ -112,6 +112,9 @@ tag-3v1: &tag3v1
 #   (seeds 0-2), no better; without detach_others it collapses (tag-3v1 decay 0.9997, seeds 0-2: 60.94 +- 53.96
 #   against 208.03 +- 11.55 with it, session 25). Session 25: a slower schedule (decay 0.99995, w2 about 0.15
 #   at the end, detach_others) 1179.96, 1039.02, 1120.08 = 1113.02 +- 175.71 (seeds 0-2), no better either.
+# At the paper's budget (sb3-magac benchmark --algos magac-dd sac --envs tag-6v2 --seeds 0 1 2 --budget
+#   paper, session 28): 1184.16, 1176.24, 1173.66 = 1178.02 +- 13.59; SAC 1169.84 +- 3.98 (p = 0.11: MAGAC-DD
+#   first in the mean, inside its own CI, a tie by the benchmark's rule); both level off from 2500 episodes.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000

@@ -60,6 +60,8 @@ tag-3v1: &tag3v1
 # tag-3v1's entry at 6 learning predators (batch 768 = 128 joint samples x 6). At 3000 episodes
 #   (sb3-magac train --algo sac --env tag-6v2 -n 450000 --final-episodes 1000, seeds 0 and 1;
 #   docs/results.md): 1164.42, 1151.10 (1157.76 +- 84.62), about the scripted bar (1148.4).
+# At the paper's budget (sb3-magac benchmark --algos magac-dd sac --envs tag-6v2 --seeds 0 1 2 --budget
+#   paper, session 28): 1168.74, 1169.10, 1171.68 = 1169.84 +- 3.98; MAGAC-DD 1178.02 +- 13.59 (p = 0.11).
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
