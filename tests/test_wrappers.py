@@ -304,41 +304,6 @@ def test_cover_reward_split_matches_mpe2(local_ratio: float) -> None:
     venv.close()
 
 
-@pytest.mark.parametrize("n", [3, 5])
-def test_formation_individual_reward_is_the_agents_own_slot_distance(n: int) -> None:
-    """formation-N's individual reward is minus the agent's own clipped distance to the slot the Hungarian
-    matching gives it: checked against a brute-force assignment over every permutation, and its mean over
-    the agents against mpe2's shared reward (the team reward, which the agents score)."""
-    import itertools
-
-    env = make_parallel_env(f"formation-{n}", reward="individual")
-    env.reset(seed=5)
-    world = env.unwrapped.world
-    rng = np.random.default_rng(1)
-    n_distinct = 0
-    for t in range(2 * EPISODE):
-        if t == EPISODE:  # the first episode ended: a second from another start
-            env.reset(seed=6)
-        actions = {a: rng.uniform(0, 1, 5).astype(np.float32) for a in env.agents}
-        _, rewards, _, _, infos = env.step(actions)
-        centre = world.landmarks[0].state.p_pos
-        pos = np.array([a.state.p_pos for a in world.agents]) - centre
-        theta = min(np.mod(np.arctan2(y, x), 2 * np.pi) for x, y in pos) + 2 * np.pi * np.arange(n) / n
-        slots = 0.5 * np.stack([np.cos(theta), np.sin(theta)], axis=1)
-        best = min(itertools.permutations(range(n)),
-                   key=lambda perm: sum(np.linalg.norm(pos[i] - slots[perm[i]]) for i in range(n)))
-        want = [-min(float(np.linalg.norm(pos[i] - slots[best[i]])), 2.0) for i in range(n)]
-        got = [infos[a.name]["individual_reward"] for a in world.agents]
-        np.testing.assert_allclose(got, want, atol=1e-9)
-        for a in world.agents:
-            assert rewards[a.name] == infos[a.name]["individual_reward"]  # reward="individual" returns it
-            assert infos[a.name]["team_reward"] == infos[a.name]["score"] == infos[a.name]["env_reward"]
-            assert infos[a.name]["team_reward"] == pytest.approx(np.mean(got), abs=1e-9)
-        n_distinct += len(set(np.round(got, 9))) > 1
-    assert n_distinct > EPISODE  # the agents' individual rewards differ: not the team reward copied
-    env.close()
-
-
 # ----- 4. seeding ------------------------------------------------------------------------------------
 
 

@@ -3,7 +3,7 @@
 | id            | mpe2 env              | team reward (global critic)      | individual reward (local) | score     |
 |---------------|-----------------------|----------------------------------|---------------------------|-----------|
 | ``cover-N``   | simple_spread(N)      | ``scenario.global_reward``       | ``scenario.reward(agent)`` | team+ind. |
-| ``formation-N``| simple_formation(N)  | the shared reward               | - its own slot distance    | team      |
+| ``formation-N``| simple_formation(N)  | the shared reward               | 0                          | team      |
 | ``tag-PvQ``   | simple_tag(Q, P)      | the predator's mpe2 reward       | +10 per contact of its own | team      |
 
 (DESIGN.md, "The scenarios and the score".) Each family resolves to the newest version mpe2 installs
@@ -63,37 +63,13 @@ def split_cover(env: ParallelEnv, agents: list[str], rewards: dict[str, float]) 
 
 
 def split_shared(env: ParallelEnv, agents: list[str], rewards: dict[str, float]) -> Split:
-    """Team = the agent's own mpe2 reward, no individual reward, score = reward: the generic path, for
-    any mpe2 env without a split of its own."""
+    """Team = the agent's own mpe2 reward, no individual reward, score = reward.
+
+    simple_formation (``formation-N``) is built by mpe2 with ``local_ratio=0``, so each agent's reward
+    *is* the shared ``global_reward`` (not recomputed: it runs a Hungarian matching). Any other mpe2 env
+    (the generic path) is split this way too."""
     team = {a: float(rewards[a]) for a in agents}
     return Split(team, {a: 0.0 for a in agents}, team, team)
-
-
-def formation_slot_distances(world: Any, radius: float = 0.5) -> np.ndarray:
-    """Each agent's distance to its ring slot, ``(N,)`` in ``world.agents`` order, as simple_formation
-    scores it: N slots on a circle of ``radius`` around the landmark, anchored at the smallest agent
-    angle, agents matched to slots by the Hungarian algorithm (scipy's ``linear_sum_assignment``, which
-    mpe2 itself calls). mpe2's shared reward is ``-mean(clip(d, 0, 2))`` of these."""
-    from scipy.optimize import linear_sum_assignment
-
-    centre = world.landmarks[0].state.p_pos
-    rel = np.array([a.state.p_pos - centre for a in world.agents])  # (N, 2)
-    theta = np.mod(np.arctan2(rel[:, 1], rel[:, 0]), 2 * np.pi).min() + 2 * np.pi * np.arange(len(rel)) / len(rel)
-    slots = radius * np.stack([np.cos(theta), np.sin(theta)], axis=1)  # (N, 2), relative to the landmark
-    dists = np.linalg.norm(rel[:, None, :] - slots[None, :, :], axis=-1)  # (agent, slot)
-    rows, cols = linear_sum_assignment(dists)
-    return dists[rows, cols]
-
-
-def split_formation(env: ParallelEnv, agents: list[str], rewards: dict[str, float]) -> Split:
-    """simple_formation: team = the shared mpe2 reward (built with ``local_ratio=0``, so every agent's
-    reward *is* ``global_reward``: minus the mean clipped slot distance); individual = minus the agent's
-    own clipped distance to its matched slot (``formation_slot_distances``), so the N individual rewards
-    average to the team reward; score = team."""
-    world = env.unwrapped.world
-    own = dict(zip((a.name for a in world.agents), -np.clip(formation_slot_distances(world), 0.0, 2.0)))
-    team = {a: float(rewards[a]) for a in agents}
-    return Split(team, {a: float(own[a]) for a in agents}, team, team)
 
 
 def split_tag(env: ParallelEnv, agents: list[str], rewards: dict[str, float]) -> Split:
@@ -187,7 +163,7 @@ def parse_env_id(env_id: str) -> ScenarioSpec:
     if m := re.fullmatch(r"cover-(\d+)", env_id):
         return ScenarioSpec(mpe2_module("simple_spread"), {"N": int(m[1])}, split_cover)
     if m := re.fullmatch(r"formation-(\d+)", env_id):
-        return ScenarioSpec(mpe2_module("simple_formation"), {"N": int(m[1])}, split_formation)
+        return ScenarioSpec(mpe2_module("simple_formation"), {"N": int(m[1])}, split_shared)
     if m := re.fullmatch(r"tag-(\d+)v(\d+)", env_id):
         p, q = int(m[1]), int(m[2])
         return ScenarioSpec(mpe2_module("simple_tag"), {"num_adversaries": p, "num_good": q,
