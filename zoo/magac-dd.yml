@@ -75,6 +75,9 @@ formation-10:
 # global critic blind to the other agents): 242.34 (seed 0): the lead over SAC is not the graph's.
 # Session 17's probes from the entry before: docs/results.md. The paper's Table 1 here (the entry before
 # session 5) did not learn: fifth budget 9.87 (seed 0), full budget 16.5 at 87.5k env steps (random 13.5).
+# At the paper's budget (sb3-magac benchmark --algos magac-dd sac --envs tag-3v1 --seeds 0 1 2 --budget
+#   paper, session 28): 259.74, 261.93, 252.09 = 257.92 +- 12.83; SAC 252.50 +- 6.23 (p = 0.20: a tie, so the
+#   lead of the fifth budget is not kept; both level off from about 1500 episodes).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061

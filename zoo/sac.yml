@@ -50,6 +50,8 @@ formation-10:
 #   --final-episodes 1000, seeds 0-2; docs/results.md, "The check: SB3's SAC given the same individual
 #   reward"): 219.56 +- 4.14; the paper's Table 1 on the team score (the entry before session 17) 27.24
 #   +- 12.32 (3 seeds, sb3-magac benchmark --budget 1000).
+# At the paper's budget (sb3-magac benchmark --algos magac-dd sac --envs tag-3v1 --seeds 0 1 2 --budget
+#   paper, session 28): 251.94, 255.24, 250.32 = 252.50 +- 6.23; MAGAC-DD 257.92 +- 12.83 (p = 0.20).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
