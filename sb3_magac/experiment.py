@@ -15,6 +15,8 @@ A run lives in ``<log_folder>/<algo>/<env_id>_<exp_id>/``::
     results.json            the final score (whole episodes, 95% CI), budget, wall time (a resumed
                             run's counts its earlier segments, up to the checkpoint it resumed from) and
                             the commit of the code (:func:`source_commit`)
+    source.diff             with a ``+dirty`` commit: the uncommitted changes to the package's code
+                            (``git apply`` it on that commit to rerun the run's code)
     tensorboard_1/          tensorboard events (when tensorboard is installed)
 
 Every zip and pickle is written to a temporary name and renamed, so an interrupted run never leaves a
@@ -455,6 +457,28 @@ def checkout_commit(root: Path) -> str | None:
     return (commit + ("+dirty" if dirty else "")) or None
 
 
+def checkout_diff(root: Path) -> str | None:
+    """What ``+dirty`` stands for: the uncommitted changes to the package's folders under ``root`` as one patch
+    (``git diff HEAD``, then each untracked file as a new file), so a run of uncommitted code can be replayed
+    with ``git apply`` on its commit. None when there are none or git does not track the folders there."""
+    import subprocess
+
+    paths = [d for d in _SOURCE_DIRS if (root / d).is_dir()]
+
+    def git(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(["git", *args], cwd=root, text=True, capture_output=True, timeout=10)
+
+    try:
+        if not paths or git("ls-files", "--error-unmatch", "--", f"{paths[0]}/__init__.py").returncode != 0:
+            return None
+        parts = [git("diff", "HEAD", "--", *paths).stdout]
+        untracked = git("ls-files", "--others", "--exclude-standard", "--", *paths).stdout.split("\n")
+        parts += [git("diff", "--no-index", "--", "/dev/null", f).stdout for f in untracked if f]
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return "".join(parts) or None
+
+
 def installed_commit(direct_url: dict[str, Any] | None) -> str | None:
     """The commit a non-editable install came from, from pip's PEP 610 record (``direct_url.json``): the
     ``vcs_info`` commit of a ``pip install git+...``, or the current HEAD of the local checkout it was built
@@ -493,6 +517,13 @@ def source_commit() -> str | None:
     return installed_commit(record)
 
 
+@functools.lru_cache(maxsize=1)
+def source_diff() -> str | None:
+    """The uncommitted changes behind a ``+dirty`` :func:`source_commit` (:func:`checkout_diff` of the checkout
+    this package runs from), read once per process with it; a run writes them to ``source.diff``."""
+    return checkout_diff(Path(__file__).resolve().parents[1])
+
+
 def _write_yaml(path: Path, data: Any) -> None:
     atomic_write(path, lambda p: p.write_text(yaml.safe_dump(data, sort_keys=False, default_flow_style=None)))
 
@@ -505,7 +536,7 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
     with checkpoints on also a checkpoint of the stop (a resume goes on from there), and re-raises
     ``KeyboardInterrupt`` after writing ``results.json`` with ``"interrupted": true``.
     """
-    commit = source_commit()  # before training: the code this process runs
+    commit, diff = source_commit(), source_diff()  # before training: the code this process runs
     config = resolve_config(spec.algo, spec.env_id, spec.params, spec.env_kwargs)
     if spec.trained_agent is not None:  # continue: the run's own config (when beside the zip) plus overrides
         previous = Path(spec.trained_agent).with_name("config.yml")
@@ -521,6 +552,8 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
     if spec.args is not None:
         _write_yaml(run_dir / "args.yml", spec.args)
     (run_dir / "command.txt").write_text(shlex.join(spec.argv if spec.argv is not None else sys.argv) + "\n")
+    if diff is not None and (commit or "").endswith("+dirty"):  # the uncommitted code this run trains with
+        atomic_write(run_dir / "source.diff", lambda p: p.write_text(diff))
     callbacks: list[BaseCallback] = [ScoreLogCallback(run_dir / "monitor.csv")]
     eval_env = None
     if spec.eval_freq > 0 and spec.eval_episodes > 0:

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import yaml
 
-from sb3_magac.experiment import checkout_commit, installed_commit
+from sb3_magac.experiment import checkout_commit, checkout_diff, installed_commit
 from sb3_magac.hyperparams import ALGOS, hyperparams_for, load_zoo, merge, zoo_algos
 
 SCRIPT = Path(sys.executable).with_name("sb3-magac")
@@ -59,6 +59,8 @@ def test_train_writes_rl_zoo_layout(trained: Path) -> None:
     assert res["timesteps"] == 3000 and res["n_episodes"] == 20 and np.isfinite(res["score"])
     if (Path(__file__).parents[1] / ".git").exists():  # a checkout: the commit the run's code came from
         assert re.fullmatch(r"[0-9a-f]{7,40}(\+dirty)?", res["commit"] or ""), res["commit"]
+        # uncommitted code is recorded beside the run (a clean checkout, as in CI: no patch)
+        assert (run / "source.diff").is_file() == res["commit"].endswith("+dirty")
     assert "sb3-magac train --env cover-3" in (run / "command.txt").read_text()
     assert yaml.safe_load((run / "args.yml").read_text())["seed"] == 3
 
@@ -82,8 +84,18 @@ def test_results_name_the_commit_of_a_checkout_or_of_the_install(tmp_path: Path)
     head = git("rev-parse", "--short", "HEAD")
     assert re.fullmatch(r"[0-9a-f]{7,40}", head) and checkout_commit(tmp_path) == head
     assert checkout_commit(tmp_path / "venv" / "site-packages") is None  # ignored: not this checkout's code
+    assert checkout_diff(tmp_path) is None  # clean: nothing to record
     (tmp_path / "sb3_magac" / "__init__.py").write_text("x = 1\n")
     assert checkout_commit(tmp_path) == head + "+dirty"
+    (tmp_path / "sb3_magac" / "new.py").write_text("y = 2\n")  # untracked: in the patch as a new file
+    patch = checkout_diff(tmp_path)
+    assert patch is not None and "+x = 1" in patch and "+y = 2" in patch and "venv" not in patch
+    git("stash", "-q", "--include-untracked")  # the patch on the commit restores the dirty tree exactly
+    assert checkout_diff(tmp_path) is None
+    (tmp_path / "p.diff").write_text(patch)
+    git("apply", "p.diff")
+    assert (tmp_path / "sb3_magac" / "__init__.py").read_text() == "x = 1\n"
+    assert (tmp_path / "sb3_magac" / "new.py").read_text() == "y = 2\n"
     assert installed_commit({"url": tmp_path.as_uri(), "dir_info": {}}) == f"{head}+dirty (from {tmp_path})"
     sha = "0123456789abcdef0123456789abcdef01234567"
     assert installed_commit({"url": "https://github.com/o/r", "vcs_info": {"vcs": "git", "commit_id": sha}}) == sha
