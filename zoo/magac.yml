@@ -94,6 +94,8 @@ cover-10:
 #   encoder, encoder_mode separate): 5 seeds at that budget (sb3-magac train --algo magac --env
 #   formation-3 -n 75000 --final-episodes 1000 --seed 0..4; docs/results.md) -11.03 +- 0.43 (+1.35 on the
 #   entry before, p = 0.004); MASAC given the same change -11.09 +- 0.44 (zoo/masac.yml): still a tie.
+# At the paper's budget (sb3-magac benchmark --algos magac masac --envs formation-3 --seeds 0 1 2 3 4
+#   --budget paper, session 29): -9.59 +- 0.15; MASAC -9.85 +- 0.41 (+0.26, p = 0.15: a tie by the CI rule).
 # Issue 3 (H=64, gamma 0.95, K=3): -9.59 +- 4.33 after 125k env steps, seed 0 (the paper's MAGAC: -18.18).
 formation-3:
   <<: *table1
