@@ -433,24 +433,38 @@ def build(spec: TrainSpec, config: dict[str, Any]) -> tuple[BaseAlgorithm, Any]:
 _SOURCE_DIRS = ("sb3_magac", "wrappers", "zoo")  # the package's folders in a checkout (setup.cfg's package_dir)
 
 
+class _PackageGit:
+    """``git`` in the checkout under ``root`` that tracks the package's folders (``paths``), for
+    :func:`checkout_commit` and :func:`checkout_diff`; :meth:`of` gives None when git does not track them."""
+
+    def __init__(self, root: Path, paths: list[str]) -> None:
+        self.root, self.paths = root, paths
+
+    def __call__(self, *args: str) -> Any:
+        import subprocess
+
+        return subprocess.run(["git", *args], cwd=self.root, text=True, capture_output=True, timeout=10)
+
+    @classmethod
+    def of(cls, root: Path) -> _PackageGit | None:
+        """Raises ``OSError`` / ``SubprocessError`` as git does (no git, a hung call)."""
+        git = cls(root, [d for d in _SOURCE_DIRS if (root / d).is_dir()])
+        if not git.paths or git("ls-files", "--error-unmatch", "--", f"{git.paths[0]}/__init__.py").returncode != 0:
+            return None
+        return git
+
+
 def checkout_commit(root: Path) -> str | None:
     """``git rev-parse --short HEAD`` of the checkout that tracks the package's folders under ``root``, with
     ``+dirty`` when they have uncommitted changes; None when git does not track them there (a wheel unpacked
     into a venv that lies inside some other checkout is not that checkout's code)."""
     import subprocess
 
-    paths = [d for d in _SOURCE_DIRS if (root / d).is_dir()]
-    if not paths:
-        return None
-
-    def git(*args: str) -> subprocess.CompletedProcess[str]:
-        return subprocess.run(["git", *args], cwd=root, text=True, capture_output=True, timeout=5)
-
     try:
-        if git("ls-files", "--error-unmatch", "--", f"{paths[0]}/__init__.py").returncode != 0:
+        if (git := _PackageGit.of(root)) is None:
             return None
         head = git("rev-parse", "--short", "HEAD")
-        dirty = git("status", "--porcelain", "--", *paths).stdout.strip()
+        dirty = git("status", "--porcelain", "--", *git.paths).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return None
     commit = head.stdout.strip() if head.returncode == 0 else ""
@@ -463,16 +477,11 @@ def checkout_diff(root: Path) -> str | None:
     with ``git apply`` on its commit. None when there are none or git does not track the folders there."""
     import subprocess
 
-    paths = [d for d in _SOURCE_DIRS if (root / d).is_dir()]
-
-    def git(*args: str) -> subprocess.CompletedProcess[str]:
-        return subprocess.run(["git", *args], cwd=root, text=True, capture_output=True, timeout=10)
-
     try:
-        if not paths or git("ls-files", "--error-unmatch", "--", f"{paths[0]}/__init__.py").returncode != 0:
+        if (git := _PackageGit.of(root)) is None:
             return None
-        parts = [git("diff", "HEAD", "--", *paths).stdout]
-        untracked = git("ls-files", "--others", "--exclude-standard", "--", *paths).stdout.split("\n")
+        parts = [git("diff", "HEAD", "--", *git.paths).stdout]
+        untracked = git("ls-files", "--others", "--exclude-standard", "--", *git.paths).stdout.split("\n")
         parts += [git("diff", "--no-index", "--", "/dev/null", f).stdout for f in untracked if f]
     except (OSError, subprocess.SubprocessError):
         return None
