@@ -77,7 +77,8 @@ formation-10:
 # session 5) did not learn: fifth budget 9.87 (seed 0), full budget 16.5 at 87.5k env steps (random 13.5).
 # At the paper's budget (sb3-magac benchmark --algos magac-dd sac --envs tag-3v1 --seeds 0 1 2 --budget
 #   paper, session 28): 259.74, 261.93, 252.09 = 257.92 +- 12.83; SAC 252.50 +- 6.23 (p = 0.20: a tie, so the
-#   lead of the fifth budget is not kept; both level off from about 1500 episodes).
+#   lead of the fifth budget is not kept; both level off from about 1500 episodes). Seeds 3-4 (session 30):
+#   261.60, 253.02; 5 seeds 257.68 +- 5.91 vs SAC 257.04 +- 9.03 (+0.64, p = 0.88: a tie).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
@@ -118,6 +119,8 @@ tag-3v1: &tag3v1
 # At the paper's budget (sb3-magac benchmark --algos magac-dd sac --envs tag-6v2 --seeds 0 1 2 --budget
 #   paper, session 28): 1184.16, 1176.24, 1173.66 = 1178.02 +- 13.59; SAC 1169.84 +- 3.98 (p = 0.11: MAGAC-DD
 #   first in the mean, inside its own CI, a tie by the benchmark's rule); both level off from 2500 episodes.
+#   Seeds 3-4 (session 30): 1213.98, 1173.60; 5 seeds 1184.33 +- 21.26 vs SAC 1177.01 +- 16.52 (+7.32,
+#   p = 0.47: a tie, inside both CIs).
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000

@@ -52,6 +52,7 @@ formation-10:
 #   +- 12.32 (3 seeds, sb3-magac benchmark --budget 1000).
 # At the paper's budget (sb3-magac benchmark --algos magac-dd sac --envs tag-3v1 --seeds 0 1 2 --budget
 #   paper, session 28): 251.94, 255.24, 250.32 = 252.50 +- 6.23; MAGAC-DD 257.92 +- 12.83 (p = 0.20).
+#   Seeds 3-4 (session 30): 268.56, 259.14; 5 seeds 257.04 +- 9.03, MAGAC-DD 257.68 +- 5.91 (p = 0.88).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
@@ -64,6 +65,7 @@ tag-3v1: &tag3v1
 #   docs/results.md): 1164.42, 1151.10 (1157.76 +- 84.62), about the scripted bar (1148.4).
 # At the paper's budget (sb3-magac benchmark --algos magac-dd sac --envs tag-6v2 --seeds 0 1 2 --budget
 #   paper, session 28): 1168.74, 1169.10, 1171.68 = 1169.84 +- 3.98; MAGAC-DD 1178.02 +- 13.59 (p = 0.11).
+#   Seeds 3-4 (session 30): 1175.16, 1200.36; 5 seeds 1177.01 +- 16.52, MAGAC-DD 1184.33 +- 21.26 (p = 0.47).
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
