@@ -440,6 +440,11 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     for algo in spec.algos:
         algo_class(algo)
     if report_only:
+        if not results(spec):  # a typo'd folder or grid would otherwise replace a table with an empty one
+            raise ValueError(
+                f"no finished runs of the grid ({' '.join(spec.algos)} x {' '.join(spec.envs)} x seeds "
+                f"{' '.join(map(str, spec.seeds))}) under {spec.log_folder}; the tables there are left as they "
+                "are: check -f/--log-folder, --algos, --envs and --seeds, or drop --report to queue and run them")
         out: dict[str, Any] = {"storage": queue_url(spec), "added": 0, "ran": 0, "failed": 0, "failed_workers": 0}
         out["table"], out["csv"], out["figures"] = write_tables(spec)
         if spec.transfer:

@@ -307,3 +307,20 @@ def test_the_figures_use_the_tables_runs_only(tmp_path: Path) -> None:
     md, _, pngs = write_tables(spec)
     assert "| cover-3 | magac | -80.00 | ± 1.00 (episodes) | 1 |" in md.read_text()
     assert [p.name for p in pngs] == ["cover-3_curves.png"] and pngs[0].read_bytes()[:4] == b"\x89PNG"
+
+
+def test_report_without_finished_runs_is_an_error_that_keeps_the_tables(tmp_path: Path, capsys) -> None:
+    from sb3_magac.cli import main
+
+    (tmp_path / "benchmark.md").write_text("the table of a wider grid\n")
+    fake_run(tmp_path / "magac" / "cover-3_1", None)  # still training: not a finished run
+    argv = ["benchmark", "--algos", "magac", "--envs", "cover-3", "--seeds", "0", "-f", str(tmp_path), "--report"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "no finished runs of the grid (magac x cover-3 x seeds 0)" in err and "drop --report" in err
+    assert (tmp_path / "benchmark.md").read_text() == "the table of a wider grid\n"
+    assert not (tmp_path / "benchmark.csv").exists()
+    (tmp_path / "magac" / "cover-3_1" / "results.json").write_text(json.dumps(
+        {"score": -80.0, "score_ci": 1.0, "n_episodes": 10, "env_steps": 200, "wall_time_s": 1.0}))  # it finishes
+    assert main(argv) == 0
+    assert "| cover-3 | magac | -80.00 |" in (tmp_path / "benchmark.md").read_text()
