@@ -290,9 +290,13 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
     return ran, failed  # --max-runs reached: stop between runs, never inside one
 
 
-def results(spec: BenchmarkSpec) -> dict[str, dict[str, list[tuple[Path, dict[str, Any]]]]]:
+# The grid's finished runs, per env id and algorithm: (run folder, its results.json), seeds in the grid's order.
+Finished = dict[str, dict[str, list[tuple[Path, dict[str, Any]]]]]
+
+
+def results(spec: BenchmarkSpec) -> Finished:
     """Finished runs of the grid, per env and algorithm, seeds in the grid's order: (run folder, results)."""
-    out: dict[str, dict[str, list[tuple[Path, dict[str, Any]]]]] = {}
+    out: Finished = {}
     for env_id in spec.envs:
         for algo in spec.algos:
             runs = [(path, info) for seed in spec.seeds
@@ -302,8 +306,7 @@ def results(spec: BenchmarkSpec) -> dict[str, dict[str, list[tuple[Path, dict[st
     return out
 
 
-def curves(spec: BenchmarkSpec, found: dict[str, dict[str, list[tuple[Path, Any]]]] | None = None
-           ) -> dict[str, dict[str, list[Any]]]:
+def curves(spec: BenchmarkSpec, found: Finished | None = None) -> dict[str, dict[str, list[Any]]]:
     """The figures' runs, per env and algorithm: exactly the table's (``found``, default ``results(spec)``:
     finished, of the grid's seeds), so a run still training or a seed outside the grid changes neither."""
     from .plotting import load_run
@@ -313,14 +316,15 @@ def curves(spec: BenchmarkSpec, found: dict[str, dict[str, list[tuple[Path, Any]
             for env_id, per_algo in found.items()}
 
 
-def write_tables(spec: BenchmarkSpec) -> tuple[Path, Path, list[Path]]:
-    """Table 2 (markdown and CSV) and one learning-curve figure per env id. A row of one seed gives the CI
-    over its episodes instead, marked "(episodes)" (CSV: ``ci_over``)."""
+def write_tables(spec: BenchmarkSpec, found: Finished | None = None) -> tuple[Path, Path, list[Path]]:
+    """Table 2 (markdown and CSV) and one learning-curve figure per env id, of ``found`` (default
+    ``results(spec)``). A row of one seed gives the CI over its episodes instead, marked "(episodes)" (CSV:
+    ``ci_over``)."""
     import csv
 
     from .plotting import plot_curves
 
-    found = results(spec)
+    found = results(spec) if found is None else found
     rows = []
     for env_id, per_algo in found.items():
         for algo, runs in per_algo.items():
@@ -440,13 +444,13 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     for algo in spec.algos:
         algo_class(algo)
     if report_only:
-        if not results(spec):  # a typo'd folder or grid would otherwise replace a table with an empty one
+        if not (found := results(spec)):  # a typo'd folder or grid would otherwise replace a table with an empty one
             raise ValueError(
                 f"no finished runs of the grid ({' '.join(spec.algos)} x {' '.join(spec.envs)} x seeds "
                 f"{' '.join(map(str, spec.seeds))}) under {spec.log_folder}; the tables there are left as they "
                 "are: check -f/--log-folder, --algos, --envs and --seeds, or drop --report to queue and run them")
         out: dict[str, Any] = {"storage": queue_url(spec), "added": 0, "ran": 0, "failed": 0, "failed_workers": 0}
-        out["table"], out["csv"], out["figures"] = write_tables(spec)
+        out["table"], out["csv"], out["figures"] = write_tables(spec, found)
         if spec.transfer:
             out["transfer"], out["transfer_csv"] = write_transfer(spec)
         return out
