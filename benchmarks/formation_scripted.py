@@ -16,13 +16,13 @@ formation-3) is one such controller; this script shows how far the best of a sma
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from scripted_episodes import scripted_scores
 
 from sb3_magac.common.evaluation import confidence_interval
-from sb3_magac.wrappers import make_parallel_env
-from sb3_magac.wrappers.scripted import planar_action
 
 RADIUS = 0.5  # mpe2 simple_formation's TARGET_RADIUS
 
@@ -54,19 +54,12 @@ def assigned_slots(pos: np.ndarray, center: np.ndarray, mode: str) -> np.ndarray
 
 def episode_scores(env_id: str, episodes: int, kp: float, kd: float, mode: str, seed: int) -> np.ndarray:
     """The score of each of ``episodes`` episodes (seeds ``seed``, ``seed + 1``, ...) under one controller."""
-    env = make_parallel_env(env_id)
-    world = env.unwrapped.world
-    scores = np.zeros(episodes)
-    for ep in range(episodes):
-        env.reset(seed=seed + ep)
-        while env.agents:
-            pos = np.array([a.state.p_pos for a in world.agents])
-            vel = np.array([a.state.p_vel for a in world.agents])
-            force = np.clip(kp * (assigned_slots(pos, world.landmarks[0].state.p_pos, mode) - pos) - kd * vel, -1, 1)
-            actions = {name: planar_action(f) for name, f in zip(env.agents, force, strict=True)}
-            _, _, _, _, infos = env.step(actions)
-            scores[ep] += sum(info["score"] for info in infos.values())
-    return scores
+    def forces(world: Any) -> dict[str, np.ndarray]:
+        pos = np.array([a.state.p_pos for a in world.agents])
+        vel = np.array([a.state.p_vel for a in world.agents])
+        force = np.clip(kp * (assigned_slots(pos, world.landmarks[0].state.p_pos, mode) - pos) - kd * vel, -1, 1)
+        return {a.name: f for a, f in zip(world.agents, force, strict=True)}
+    return scripted_scores(env_id, episodes, forces, seed)
 
 
 def main() -> None:
