@@ -7,7 +7,8 @@ Runs ``--episodes`` seeded episodes (seeds ``--seed`` on; the model deterministi
 from ``config.yml`` beside the zip) and reports, per predator and episode: its contact steps (steps
 touching a prey; the score is 10 x the predators x their summed contacts), the step of its first contact,
 the share of the steps from there on spent in contact, the episodes it never touches a prey, and the
-steps on which it overlaps another predator (mpe2's soft contact pushes them apart). Contacts are read
+steps on which it overlaps another predator (mpe2's soft contact pushes them apart; steps 1-24, since the
+VecEnv copy resets inside the 25th). Contacts are read
 from the individual reward (``reward: individual``: +10 for each contact of this predator).
 """
 
