@@ -19,37 +19,21 @@ import argparse
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
-from scripted_episodes import scripted_scores
+from scripted_episodes import matched_ring, scripted_scores
 
 from sb3_magac.common.evaluation import confidence_interval
 
 RADIUS = 0.5  # mpe2 simple_formation's TARGET_RADIUS
 
 
-def ring(center: np.ndarray, n: int, turn: float) -> np.ndarray:
-    """The N slots of the ring around ``center``, the first at angle ``turn``: ``(N, 2)``."""
-    angles = turn + 2 * np.pi * np.arange(n) / n
-    return center + RADIUS * np.stack([np.cos(angles), np.sin(angles)], axis=1)
-
-
 def assigned_slots(pos: np.ndarray, center: np.ndarray, mode: str) -> np.ndarray:
     """Each agent's slot ``(N, 2)``: Hungarian matching to the ring turned by ``mode``."""
-    n = len(pos)
     rel = pos - center
     if mode == "anchor":  # as mpe2's reward turns it: at the agent of smallest angle in [0, 2 pi)
         turns = [float(np.min(np.mod(np.arctan2(rel[:, 1], rel[:, 0]), 2 * np.pi)))]
     else:
-        turns = list(np.linspace(0, 2 * np.pi / n, 60, endpoint=False))
-    best: tuple[float, np.ndarray] | None = None
-    for turn in turns:
-        slots = ring(center, n, turn)
-        dist = np.linalg.norm(pos[:, None] - slots[None], axis=-1)
-        rows, cols = linear_sum_assignment(dist)
-        if best is None or dist[rows, cols].sum() < best[0]:
-            best = (float(dist[rows, cols].sum()), slots[cols])
-    assert best is not None
-    return best[1]
+        turns = list(np.linspace(0, 2 * np.pi / len(pos), 60, endpoint=False))
+    return matched_ring(pos, center, RADIUS, turns)
 
 
 def episode_scores(env_id: str, episodes: int, kp: float, kd: float, mode: str, seed: int) -> np.ndarray:

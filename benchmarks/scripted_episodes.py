@@ -1,17 +1,35 @@
-"""The episode loop that formation_scripted.py and tag_scripted.py share: a scripted controller on the
-benchmark's own score."""
+"""What formation_scripted.py and tag_scripted.py share: the episode loop of a scripted controller on the
+benchmark's own score, and the Hungarian matching of agents to the slots of a turned ring."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 from sb3_magac.wrappers import make_parallel_env
 from sb3_magac.wrappers.scripted import planar_action
 
 Forces = Callable[[Any], Mapping[str, np.ndarray]]  # mpe2 world -> a 2-D force for each learning agent by name
+
+
+def matched_ring(pos: np.ndarray, center: np.ndarray, radius: float, turns: Sequence[float]) -> np.ndarray:
+    """Each agent's slot ``(N, 2)`` on the ring of N evenly spaced slots of ``radius`` round ``center``: the
+    Hungarian matching of the agents to the slots, the ring turned by whichever of ``turns`` (the first slot's
+    angle) gives the least summed distance."""
+    n = len(pos)
+    best: tuple[float, np.ndarray] | None = None
+    for turn in turns:
+        angles = turn + 2 * np.pi * np.arange(n) / n
+        slots = center + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        dist = np.linalg.norm(pos[:, None] - slots[None], axis=-1)
+        rows, cols = linear_sum_assignment(dist)
+        if best is None or dist[rows, cols].sum() < best[0]:
+            best = (float(dist[rows, cols].sum()), slots[cols])
+    assert best is not None, "turns is empty"
+    return best[1]
 
 
 def scripted_scores(env_id: str, episodes: int, forces: Forces, seed: int = 0) -> np.ndarray:

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
-from scripted_episodes import scripted_scores
+from scripted_episodes import matched_ring, scripted_scores
 
 from sb3_magac.common.evaluation import confidence_interval
 
@@ -82,16 +82,8 @@ def surround_slots(pred: np.ndarray, prey: np.ndarray, k: np.ndarray, radius: fl
     goal = np.empty_like(pred)
     for j in np.unique(k):
         mine = np.nonzero(k == j)[0]
-        best: tuple[float, np.ndarray] | None = None
-        for turn in np.linspace(0, 2 * np.pi / len(mine), turns, endpoint=False):
-            angles = turn + 2 * np.pi * np.arange(len(mine)) / len(mine)
-            slots = prey[j] + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
-            dist = np.linalg.norm(pred[mine][:, None] - slots[None], axis=-1)
-            rows, cols = linear_sum_assignment(dist)
-            if best is None or dist[rows, cols].sum() < best[0]:
-                best = (float(dist[rows, cols].sum()), slots[cols])
-        assert best is not None
-        goal[mine] = best[1]
+        angles = np.linspace(0, 2 * np.pi / len(mine), turns, endpoint=False)
+        goal[mine] = matched_ring(pred[mine], prey[j], radius, angles)
     return goal
 
 
