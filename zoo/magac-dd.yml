@@ -121,6 +121,10 @@ tag-3v1: &tag3v1
 #   first in the mean, inside its own CI, a tie by the benchmark's rule); both level off from 2500 episodes.
 #   Seeds 3-4 (session 30): 1213.98, 1173.60; 5 seeds 1184.33 +- 21.26 vs SAC 1177.01 +- 16.52 (+7.32,
 #   p = 0.47: a tie, inside both CIs).
+# Session 32: one graph layer in the actor (n_graph_layers 1, aggregation mean or attention; the critics
+#   as here) at 3000 episodes: mean 1142.82 (seed 0), attention 1171.32 (seed 0; seed 1 stopped at 360k), the entry
+#   1115.88, 1160.88, 1153.68; their predators play as this entry's do (the contact statistics of predators that
+#   each chase alone, benchmarks/tag_contacts.py): not adopted (docs/results.md, session 32).
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
