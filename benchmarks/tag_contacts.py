@@ -32,7 +32,8 @@ Act = Callable[[np.ndarray, Any], np.ndarray]  # (observations (P, obs), world) 
 
 def contact_stats(env_id: str, act: Act, episodes: int, seed: int, env_kwargs: dict) -> dict[str, float]:
     """Contact statistics of ``act`` over ``episodes`` episodes of one env copy (see the module's doc)."""
-    venv = make_vec_env(env_id, n_envs=1, seed=seed, **{**env_kwargs, "reward": "individual"})
+    # contacts are read from the individual reward: unshaped (no overlap penalty), whatever the run trained on
+    venv = make_vec_env(env_id, n_envs=1, seed=seed, **{**env_kwargs, "reward": "individual", "overlap_penalty": 0})
     world = venv.get_attr("world", [0])[0]  # the copy runs in this process: its live mpe2 world
     hunters = [a for a in world.agents if a.adversary]
     obs, hits, overlaps = venv.reset(), [], []

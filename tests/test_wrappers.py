@@ -539,6 +539,43 @@ def test_learning_reward_option_changes_the_reward_not_the_score(reward: str) ->
     other.close()
 
 
+def test_tag_overlap_penalty_shapes_the_individual_reward_only() -> None:
+    """``overlap_penalty=c``: each predator's individual reward loses ``c`` per other predator within
+    contact range (centres closer than two predator radii); observations, team rewards, scores and
+    episode returns are the default's."""
+    c, n_envs, n = 2.5, 2, 6
+    default = make_vec_env("tag-6v2", n_envs=n_envs, seed=5, reward="individual")
+    shaped = make_vec_env("tag-6v2", n_envs=n_envs, seed=5, reward="individual", overlap_penalty=c)
+    np.testing.assert_array_equal(default.reset(), shaped.reset())
+    n_overlaps = 0
+    for act in random_actions(2 * EPISODE, n_envs * n, seed=9):
+        obs_d, rew_d, done_d, infos_d = default.step(act)
+        obs_s, rew_s, _, infos_s = shaped.step(act)
+        np.testing.assert_array_equal(obs_d, obs_s)
+        for key in ("team_reward", "score", "env_reward"):
+            assert [i[key] for i in infos_d] == [i[key] for i in infos_s]
+        assert [i["episode"]["r"] for i in infos_d if "episode" in i] == \
+            [i["episode"]["r"] for i in infos_s if "episode" in i]
+        for e in range(n_envs):
+            if done_d[e * n]:  # the copy has reset: its world is the next episode's
+                continue
+            world = shaped.get_attr("world", [e * n])[0]  # (indices are slots, as in SB3)
+            hunters = [a for a in world.agents if a.adversary]
+            pos = np.array([h.state.p_pos for h in hunters])
+            dist = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(hunters))
+            count = (dist < 2 * hunters[0].size).sum(1)
+            np.testing.assert_allclose(rew_d[e * n:(e + 1) * n] - rew_s[e * n:(e + 1) * n], c * count, atol=1e-5)
+            n_overlaps += int(count.sum())
+    assert n_overlaps > 0, "no predator overlapped: the penalty was never tested"
+    for bad in (-1.0, "high"):
+        with pytest.raises(ValueError, match=r"overlap_penalty must be a number >= 0"):
+            make_vec_env("tag-3v1", overlap_penalty=bad)
+    with pytest.raises(ValueError, match=r"unknown kwarg\(s\) \['overlap_penalty'\] for env 'cover-3'"):
+        make_vec_env("cover-3", overlap_penalty=1.0)
+    default.close()
+    shaped.close()
+
+
 # ----- 8. subprocess mode --------------------------------------------------------------------------------
 
 

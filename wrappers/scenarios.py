@@ -6,6 +6,9 @@
 | ``formation-N``| simple_formation(N)  | the shared reward               | 0                          | team      |
 | ``tag-PvQ``   | simple_tag(Q, P)      | the predator's mpe2 reward       | +10 per contact of its own | team      |
 
+(tag's ``overlap_penalty=c`` subtracts ``c`` from a predator's individual reward for each other predator
+it overlaps: a shaping term for the learners, never part of the score.)
+
 (DESIGN.md, "The scenarios and the score".) Each family resolves to the newest version mpe2 installs
 (``simple_spread_v3`` / ``simple_formation_v1`` / ``simple_tag_v3`` in mpe2 1.1, ``_v4`` / ``_v2`` /
 ``_v4`` in 1.2, renamed for a change that only ``terminate_on_success=True`` turns on, which these ids
@@ -72,19 +75,24 @@ def split_shared(env: ParallelEnv, agents: list[str], rewards: dict[str, float])
     return Split(team, {a: 0.0 for a in agents}, team, team)
 
 
-def split_tag(env: ParallelEnv, agents: list[str], rewards: dict[str, float]) -> Split:
+def split_tag(env: ParallelEnv, agents: list[str], rewards: dict[str, float],
+              overlap_penalty: float = 0.0) -> Split:
     """simple_tag: a predator's mpe2 reward (+10 for every predator-prey contact) is the team reward;
-    its individual reward is +10 for each of its own contacts; only predators score. A learning prey
-    gets its own mpe2 reward as both team and individual reward."""
+    its individual reward is +10 for each of its own contacts, less ``overlap_penalty`` for each other
+    predator it overlaps (mpe2's ``is_collision``: a shaping term, 0 by default, that the score never
+    sees); only predators score. A learning prey gets its own mpe2 reward as both team and individual
+    reward."""
     base = env.unwrapped
     world, scenario = base.world, base.scenario
-    prey = scenario.good_agents(world)
+    prey, hunters = scenario.good_agents(world), scenario.adversaries(world)
     team, ind, score = {}, {}, {}
     for a in agents:
         agent = _agent(world, a)
         team[a] = float(rewards[a])
         if agent.adversary:
             ind[a] = 10.0 * sum(scenario.is_collision(p, agent) for p in prey)
+            if overlap_penalty:
+                ind[a] -= overlap_penalty * sum(scenario.is_collision(h, agent) for h in hunters if h is not agent)
             score[a] = team[a]
         else:
             ind[a], score[a] = team[a], 0.0
@@ -131,7 +139,9 @@ class ScenarioSpec:
 
 
 WRAPPER_KWARGS = {"prey": "tag only: 'random' (default), 'flee' or 'learn'",
-                  "reward": "the VecEnv's learning reward: 'score' (default), 'individual' or 'team'"}
+                  "reward": "the VecEnv's learning reward: 'score' (default), 'individual' or 'team'",
+                  "overlap_penalty": "tag only: subtracted from a predator's individual reward for each other "
+                                     "predator it overlaps (default 0; the score is unchanged)"}
 FAMILIES = ("cover-N", "formation-N", "tag-PvQ", "<any mpe2 module or family, e.g. simple_line>")
 
 
@@ -191,7 +201,7 @@ def valid_kwargs(env_id: str) -> list[str]:
     spec = parse_env_id(env_id)
     params = inspect.signature(_env_module(spec).raw_env.__init__).parameters
     own = [k for k in params if k != "self" and (k not in spec.fixed or k == "num_obstacles")]
-    extra = ["prey", "reward"] if spec.split is split_tag else ["reward"]
+    extra = ["prey", "reward", "overlap_penalty"] if spec.split is split_tag else ["reward"]
     return sorted(set(own) | set(extra))
 
 
@@ -205,6 +215,11 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
         raise ValueError(f"unknown kwarg(s) {unknown} for env {env_id!r}; valid: {', '.join(allowed)}")
     kwargs = {"continuous_actions": True, "max_cycles": 25, **spec.fixed, **env_kwargs}
     prey, reward = kwargs.pop("prey", "random"), kwargs.pop("reward", "score")
+    split, penalty = spec.split, kwargs.pop("overlap_penalty", 0.0)
+    if penalty:
+        if not isinstance(penalty, int | float) or isinstance(penalty, bool) or penalty < 0:
+            raise ValueError(f"overlap_penalty must be a number >= 0, got {penalty!r}")
+        split = functools.partial(split_tag, overlap_penalty=float(penalty))
     env = _env_module(spec).parallel_env(**kwargs)
     if spec.split is split_tag and prey != "learn":
         if prey not in PREY_POLICIES:
@@ -216,7 +231,7 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
         env = ss.pad_observations_v0(env)
     if len({env.action_space(a).shape for a in env.possible_agents}) > 1:
         env = ss.pad_action_space_v0(env)
-    return RewardSplit(env, spec.split, dims, reward=reward)
+    return RewardSplit(env, split, dims, reward=reward)
 
 
 def make_vec_env(env_id: str, n_envs: int = 1, seed: int | None = None, n_procs: int = 0,
