@@ -79,6 +79,9 @@ formation-10:
 #   paper, session 28): 259.74, 261.93, 252.09 = 257.92 +- 12.83; SAC 252.50 +- 6.23 (p = 0.20: a tie, so the
 #   lead of the fifth budget is not kept; both level off from about 1500 episodes). Seeds 3-4 (session 30):
 #   261.60, 253.02; 5 seeds 257.68 +- 5.91 vs SAC 257.04 +- 9.03 (+0.64, p = 0.88: a tie).
+# Session 34: env_kwargs {reward: individual, overlap_penalty: 2} at 2000 episodes (seeds 0-2): 245.28,
+#   252.00, 246.09 = 247.79 +- 9.11 vs this entry 238.11, 238.08, 254.28 = 243.49 +- 23.21 (p = 0.52); overlap
+#   down from 3.54 to 2.95 steps, contacts unchanged: not adopted (docs/results.md, session 34).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
