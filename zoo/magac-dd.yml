@@ -128,6 +128,8 @@ tag-3v1: &tag3v1
 #   as here) at 3000 episodes: mean 1142.82 (seed 0), attention 1171.32 (seed 0; seed 1 stopped at 360k), the entry
 #   1115.88, 1160.88, 1153.68; their predators play as this entry's do (the contact statistics of predators that
 #   each chase alone, benchmarks/tag_contacts.py): not adopted (docs/results.md, session 32).
+# Session 34: env_kwargs {reward: individual, overlap_penalty: 2} at 2000 episodes, seed 0: 264.36 vs this
+#   entry's 811.56 at the same budget (73% of the predators never touch the prey): not adopted.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
