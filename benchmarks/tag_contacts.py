@@ -7,8 +7,9 @@ Runs ``--episodes`` seeded episodes (seeds ``--seed`` on; the model deterministi
 from ``config.yml`` beside the zip) and reports, per predator and episode: its contact steps (steps
 touching a prey; the score is 10 x the predators x their summed contacts), the step of its first contact,
 the share of the steps from there on spent in contact, the episodes it never touches a prey, and the
-steps on which it overlaps another predator (mpe2's soft contact pushes them apart; steps 1-24, since the
-VecEnv copy resets inside the 25th). Contacts are read
+steps on which it overlaps another predator (mpe2's soft contact pushes them apart), and the steps on which
+it is in a pincer (it and another predator touch a prey from opposite sides, as ``pincer_bonus`` counts
+them; overlaps and pincers on steps 1-24, since the VecEnv copy resets inside the 25th). Contacts are read
 from the individual reward (``reward: individual``: +10 for each contact of this predator).
 """
 
@@ -25,6 +26,7 @@ from tag_scripted import controller, predator_forces
 
 from sb3_magac.experiment import load_model
 from sb3_magac.wrappers import make_vec_env
+from sb3_magac.wrappers.scenarios import _pincers
 from sb3_magac.wrappers.scripted import planar_action
 
 Act = Callable[[np.ndarray, Any], np.ndarray]  # (observations (P, obs), world) -> actions (P, act)
@@ -32,13 +34,16 @@ Act = Callable[[np.ndarray, Any], np.ndarray]  # (observations (P, obs), world) 
 
 def contact_stats(env_id: str, act: Act, episodes: int, seed: int, env_kwargs: dict) -> dict[str, float]:
     """Contact statistics of ``act`` over ``episodes`` episodes of one env copy (see the module's doc)."""
-    # contacts are read from the individual reward: unshaped (no overlap penalty), whatever the run trained on
-    venv = make_vec_env(env_id, n_envs=1, seed=seed, **{**env_kwargs, "reward": "individual", "overlap_penalty": 0})
+    # contacts are read from the individual reward: unshaped, whatever the run trained on
+    unshaped = {"reward": "individual", "overlap_penalty": 0, "pincer_bonus": 0}
+    venv = make_vec_env(env_id, n_envs=1, seed=seed, **{**env_kwargs, **unshaped})
     world = venv.get_attr("world", [0])[0]  # the copy runs in this process: its live mpe2 world
+    scenario = venv.get_attr("scenario", [0])[0]
     hunters = [a for a in world.agents if a.adversary]
-    obs, hits, overlaps = venv.reset(), [], []
+    prey = [a for a in world.agents if not a.adversary]
+    obs, hits, overlaps, pincers = venv.reset(), [], [], []
     for _ in range(episodes):
-        hit, overlap = np.zeros((len(hunters), 25)), np.zeros(len(hunters))
+        hit, overlap, pincer = np.zeros((len(hunters), 25)), np.zeros(len(hunters)), np.zeros(len(hunters))
         for t in range(25):
             obs, rew, dones, _ = venv.step(act(obs, world))
             hit[:, t] = rew / 10.0
@@ -46,16 +51,20 @@ def contact_stats(env_id: str, act: Act, episodes: int, seed: int, env_kwargs: d
                 pos = np.array([h.state.p_pos for h in hunters])
                 dist = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(hunters))
                 overlap += (dist < 2 * hunters[0].size).any(axis=1)
+                pincer += [any(_pincers(scenario, h, p, [o for o in hunters if o is not h]) for p in prey)
+                           for h in hunters]
         assert dones.all(), "tag episodes are 25 steps"
         hits.append(hit)
         overlaps.append(overlap)
+        pincers.append(pincer)
     hits_a = np.concatenate(hits)  # (episodes * P, 25): contacts of each predator and episode, per step
     touched = hits_a.sum(1) > 0
     first = np.argmax(hits_a > 0, axis=1)
     after = [row[f:].astype(bool).mean() for row, f in zip(hits_a[touched], first[touched], strict=True)]
     return {"contact steps": float(hits_a.sum(1).mean()), "first contact step": float(first[touched].mean() + 1),
             "in contact after it": float(np.mean(after)), "never touches": float(1 - touched.mean()),
-            "overlap steps": float(np.concatenate(overlaps).mean())}
+            "overlap steps": float(np.concatenate(overlaps).mean()),
+            "pincer steps": float(np.concatenate(pincers).mean())}
 
 
 def main() -> None:

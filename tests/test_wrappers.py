@@ -25,6 +25,7 @@ from sb3_magac.wrappers import (
     mpe2_module,
     parse_env_id,
 )
+from sb3_magac.wrappers.scenarios import split_tag
 
 EPISODE = 25  # the default max_cycles
 simple_spread = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}")  # v3 in mpe2 1.1, v4 in 1.2
@@ -567,13 +568,40 @@ def test_tag_overlap_penalty_shapes_the_individual_reward_only() -> None:
             np.testing.assert_allclose(rew_d[e * n:(e + 1) * n] - rew_s[e * n:(e + 1) * n], c * count, atol=1e-5)
             n_overlaps += int(count.sum())
     assert n_overlaps > 0, "no predator overlapped: the penalty was never tested"
-    for bad in (-1.0, "high"):
-        with pytest.raises(ValueError, match=r"overlap_penalty must be a number >= 0"):
-            make_vec_env("tag-3v1", overlap_penalty=bad)
-    with pytest.raises(ValueError, match=r"unknown kwarg\(s\) \['overlap_penalty'\] for env 'cover-3'"):
-        make_vec_env("cover-3", overlap_penalty=1.0)
+    for key in ("overlap_penalty", "pincer_bonus"):
+        for bad in (-1.0, "high", True):
+            with pytest.raises(ValueError, match=rf"{key} must be a number >= 0"):
+                make_vec_env("tag-3v1", **{key: bad})
+        with pytest.raises(ValueError, match=rf"unknown kwarg\(s\) \['{key}'\] for env 'cover-3'"):
+            make_vec_env("cover-3", **{key: 1.0})
     default.close()
     shaped.close()
+
+
+@pytest.mark.parametrize(("offsets", "bonus"), [
+    ([(0.1, 0.0), (-0.1, 0.02), (1.0, 1.0)], [1, 1, 0]),   # a pincer: both touching, opposite sides
+    ([(0.1, 0.0), (0.02, 0.1), (1.0, 1.0)], [0, 0, 0]),    # both touching, at 90 degrees or less
+    ([(0.1, 0.0), (-0.2, 0.0), (1.0, 1.0)], [0, 0, 0]),    # opposite, the second out of contact range
+    ([(0.1, 0.0), (-0.1, 0.0), (-0.05, -0.1)], [2, 1, 1]),  # three touching: two pincers for the first
+])
+def test_tag_pincer_bonus_counts_predators_on_the_opposite_side(offsets, bonus) -> None:
+    """``pincer_bonus=b``: a predator touching the prey gains ``b`` for each other predator that touches it
+    from the opposite side (offsets from the prey at more than 90 degrees); team reward, score and mpe2's
+    reward are the unshaped split's (predators placed by hand around the prey; contact range 0.125)."""
+    b = 1.5
+    env = make_parallel_env("tag-3v1", reward="individual", pincer_bonus=b)
+    env.reset(seed=0)
+    world = env.unwrapped.world
+    prey, hunters = [a for a in world.agents if not a.adversary], [a for a in world.agents if a.adversary]
+    prey[0].state.p_pos = np.array([0.3, -0.2])
+    for h, off in zip(hunters, offsets, strict=True):
+        h.state.p_pos = prey[0].state.p_pos + np.array(off)
+    names = [h.name for h in hunters]
+    rewards = {a: 10.0 * sum(np.linalg.norm(np.array(o)) < 0.125 for o in offsets) for a in names}
+    plain, shaped = split_tag(env.env, names, rewards), env.split(env.env, names, rewards)
+    np.testing.assert_allclose([shaped.individual[a] - plain.individual[a] for a in names], b * np.array(bonus))
+    for field in ("team", "score", "reward"):
+        assert getattr(shaped, field) == getattr(plain, field)
 
 
 # ----- 8. subprocess mode --------------------------------------------------------------------------------

@@ -7,7 +7,8 @@
 | ``tag-PvQ``   | simple_tag(Q, P)      | the predator's mpe2 reward       | +10 per contact of its own | team      |
 
 (tag's ``overlap_penalty=c`` subtracts ``c`` from a predator's individual reward for each other predator
-it overlaps: a shaping term for the learners, never part of the score.)
+it overlaps, ``pincer_bonus=b`` adds ``b`` for each other predator touching the same prey from the
+opposite side: shaping terms for the learners, never part of the score.)
 
 (DESIGN.md, "The scenarios and the score".) Each family resolves to the newest version mpe2 installs
 (``simple_spread_v3`` / ``simple_formation_v1`` / ``simple_tag_v3`` in mpe2 1.1, ``_v4`` / ``_v2`` /
@@ -76,12 +77,14 @@ def split_shared(env: ParallelEnv, agents: list[str], rewards: dict[str, float])
 
 
 def split_tag(env: ParallelEnv, agents: list[str], rewards: dict[str, float],
-              overlap_penalty: float = 0.0) -> Split:
+              overlap_penalty: float = 0.0, pincer_bonus: float = 0.0) -> Split:
     """simple_tag: a predator's mpe2 reward (+10 for every predator-prey contact) is the team reward;
     its individual reward is +10 for each of its own contacts, less ``overlap_penalty`` for each other
-    predator it overlaps (mpe2's ``is_collision``: a shaping term, 0 by default, that the score never
-    sees); only predators score. A learning prey gets its own mpe2 reward as both team and individual
-    reward."""
+    predator it overlaps (mpe2's ``is_collision``), plus ``pincer_bonus`` for each other predator that
+    touches the same prey from the opposite side (the two predators' offsets from the prey at more than
+    90 degrees: a pincer, what scripted ``surround`` predators do and the learners do not). Both are
+    shaping terms, 0 by default, that the score never sees; only predators score. A learning prey gets
+    its own mpe2 reward as both team and individual reward."""
     base = env.unwrapped
     world, scenario = base.world, base.scenario
     prey, hunters = scenario.good_agents(world), scenario.adversaries(world)
@@ -91,12 +94,25 @@ def split_tag(env: ParallelEnv, agents: list[str], rewards: dict[str, float],
         team[a] = float(rewards[a])
         if agent.adversary:
             ind[a] = 10.0 * sum(scenario.is_collision(p, agent) for p in prey)
+            others = [h for h in hunters if h is not agent]
             if overlap_penalty:
-                ind[a] -= overlap_penalty * sum(scenario.is_collision(h, agent) for h in hunters if h is not agent)
+                ind[a] -= overlap_penalty * sum(scenario.is_collision(h, agent) for h in others)
+            if pincer_bonus:
+                ind[a] += pincer_bonus * sum(_pincers(scenario, agent, p, others) for p in prey)
             score[a] = team[a]
         else:
             ind[a], score[a] = team[a], 0.0
     return Split(team, ind, score, team)
+
+
+def _pincers(scenario: Any, hunter: Any, prey: Any, others: list[Any]) -> int:
+    """How many of ``others`` touch ``prey`` from the side opposite ``hunter`` (0 unless ``hunter``
+    touches it too): their offsets from the prey have a negative dot product."""
+    if not scenario.is_collision(prey, hunter):
+        return 0
+    mine = hunter.state.p_pos - prey.state.p_pos
+    return sum(bool(scenario.is_collision(prey, h)) and float(np.dot(mine, h.state.p_pos - prey.state.p_pos)) < 0
+               for h in others)
 
 
 class RewardSplit(BaseParallelWrapper):
@@ -141,7 +157,10 @@ class ScenarioSpec:
 WRAPPER_KWARGS = {"prey": "tag only: 'random' (default), 'flee' or 'learn'",
                   "reward": "the VecEnv's learning reward: 'score' (default), 'individual' or 'team'",
                   "overlap_penalty": "tag only: subtracted from a predator's individual reward for each other "
-                                     "predator it overlaps (default 0; the score is unchanged)"}
+                                     "predator it overlaps (default 0; the score is unchanged)",
+                  "pincer_bonus": "tag only: added to a predator's individual reward for each other predator "
+                                  "touching the same prey from the opposite side (default 0; the score is unchanged)"}
+TAG_SHAPING = ("overlap_penalty", "pincer_bonus")  # split_tag's shaping terms: numbers >= 0
 FAMILIES = ("cover-N", "formation-N", "tag-PvQ", "<any mpe2 module or family, e.g. simple_line>")
 
 
@@ -201,7 +220,7 @@ def valid_kwargs(env_id: str) -> list[str]:
     spec = parse_env_id(env_id)
     params = inspect.signature(_env_module(spec).raw_env.__init__).parameters
     own = [k for k in params if k != "self" and (k not in spec.fixed or k == "num_obstacles")]
-    extra = ["prey", "reward", "overlap_penalty"] if spec.split is split_tag else ["reward"]
+    extra = ["prey", "reward", *TAG_SHAPING] if spec.split is split_tag else ["reward"]
     return sorted(set(own) | set(extra))
 
 
@@ -215,11 +234,12 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
         raise ValueError(f"unknown kwarg(s) {unknown} for env {env_id!r}; valid: {', '.join(allowed)}")
     kwargs = {"continuous_actions": True, "max_cycles": 25, **spec.fixed, **env_kwargs}
     prey, reward = kwargs.pop("prey", "random"), kwargs.pop("reward", "score")
-    split, penalty = spec.split, kwargs.pop("overlap_penalty", 0.0)
-    if penalty:
-        if not isinstance(penalty, int | float) or isinstance(penalty, bool) or penalty < 0:
-            raise ValueError(f"overlap_penalty must be a number >= 0, got {penalty!r}")
-        split = functools.partial(split_tag, overlap_penalty=float(penalty))
+    split, shaping = spec.split, {k: kwargs.pop(k) for k in TAG_SHAPING if k in kwargs}
+    for key, value in shaping.items():
+        if not isinstance(value, int | float) or isinstance(value, bool) or value < 0:
+            raise ValueError(f"{key} must be a number >= 0, got {value!r}")
+    if any(shaping.values()):
+        split = functools.partial(split_tag, **{k: float(v) for k, v in shaping.items()})
     env = _env_module(spec).parallel_env(**kwargs)
     if spec.split is split_tag and prey != "learn":
         if prey not in PREY_POLICIES:
