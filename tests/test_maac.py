@@ -122,14 +122,15 @@ def test_save_load_round_trip(tmp_path) -> None:
     loaded.learn(60)  # and it trains after loading
 
 
-# Measured (seed 0, one thread): -104.7 after 12k env steps vs random -152.4 on the same 100 evaluation
-# episodes (seeds 1 and 2: -108.8 and -104.7); with learning_rate=0 the same run scores -150.4. About 50 s of
-# CPU (2917 updates of 128 joint samples, 4 copies).
+# Measured (one thread, the same 100 evaluation episodes, random -152.4): after 8k env steps seeds 0 / 1 / 2
+# score -112.9 / -125.4 / -121.2 (margins 39.5 / 27.0 / 31.3, session 35); after 12k (the budget until
+# session 35) -104.7 / -108.8 / -104.7; with learning_rate=0 the run scores -150.4. The margin asked is 25.
+# About 70 s of CPU beside another process (4 copies: one update of 128 joint samples per 4 env steps).
 FAST = {"learning_rate": 3e-3, "gamma": 0.95, "tau": 0.01, "batch_size": 128,
         "policy_kwargs": {"hidden_dim": 64, "n_heads": 4, "net_arch": [64]}}
-ENV_STEPS = 12_000
+ENV_STEPS = 8_000
 
 
 def test_maac_learns_cover3() -> None:
     env = make_vec_env("cover-3", n_envs=4, seed=0)
-    assert_learns(MAAC("MAACPolicy", env, seed=0, **FAST), ENV_STEPS, margin=30)
+    assert_learns(MAAC("MAACPolicy", env, seed=0, **FAST), ENV_STEPS, margin=25)

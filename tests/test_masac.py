@@ -63,8 +63,10 @@ def test_save_load_round_trip_and_fixed_n(tmp_path) -> None:
 
 
 def test_masac_learns_cover3() -> None:
-    """A short run beats random by a margin a broken update cannot reach (lr 0: measured in the note)."""
+    """A short run beats random by a margin a broken update cannot reach (lr 0: measured in the note).
+    After 7k env steps seeds 0 / 1 / 2 score -126.3 / -128.3 / -128.4 against random -152.4 on the same
+    100 episodes (margins 26.1 / 24.1 / 24.0; seed 0 after 10k, the budget until session 35: -125.5)."""
     env = make_vec_env("cover-3", n_envs=2, seed=0)
     model = MASAC("MlpPolicy", env, seed=0, gamma=0.95, global_reward="reward", learning_starts=500,
                   policy_kwargs={"hidden_dim": 64, "net_arch": [64, 64]})
-    assert_learns(model, 10_000, margin=20)
+    assert_learns(model, 7_000, margin=20)
