@@ -82,6 +82,9 @@ formation-10:
 # Session 34: env_kwargs {reward: individual, overlap_penalty: 2} at 2000 episodes (seeds 0-2): 245.28,
 #   252.00, 246.09 = 247.79 +- 9.11 vs this entry 238.11, 238.08, 254.28 = 243.49 +- 23.21 (p = 0.52); overlap
 #   down from 3.54 to 2.95 steps, contacts unchanged: not adopted (docs/results.md, session 34).
+# Session 35: env_kwargs {reward: individual, pincer_bonus: 5} at 2000 episodes (seeds 0-2): 256.11, 251.10,
+#   251.04 = 252.75 +- 7.23 vs this entry's 243.49 +- 23.21 (p = 0.22); pincer_bonus 20: 254.97, 249.42 (seeds
+#   0-1); pincer steps 0.37 either way (the entry 0.33, surround 1.03): not adopted (docs/results.md, session 35).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
