@@ -26,7 +26,7 @@ from tag_scripted import controller, predator_forces
 
 from sb3_magac.experiment import load_model
 from sb3_magac.wrappers import make_vec_env
-from sb3_magac.wrappers.scenarios import _pincers
+from sb3_magac.wrappers.scenarios import TAG_SHAPING, pincer_count
 from sb3_magac.wrappers.scripted import planar_action
 
 Act = Callable[[np.ndarray, Any], np.ndarray]  # (observations (P, obs), world) -> actions (P, act)
@@ -35,7 +35,7 @@ Act = Callable[[np.ndarray, Any], np.ndarray]  # (observations (P, obs), world) 
 def contact_stats(env_id: str, act: Act, episodes: int, seed: int, env_kwargs: dict) -> dict[str, float]:
     """Contact statistics of ``act`` over ``episodes`` episodes of one env copy (see the module's doc)."""
     # contacts are read from the individual reward: unshaped, whatever the run trained on
-    unshaped = {"reward": "individual", "overlap_penalty": 0, "pincer_bonus": 0}
+    unshaped = {"reward": "individual", **dict.fromkeys(TAG_SHAPING, 0)}
     venv = make_vec_env(env_id, n_envs=1, seed=seed, **{**env_kwargs, **unshaped})
     world = venv.get_attr("world", [0])[0]  # the copy runs in this process: its live mpe2 world
     scenario = venv.get_attr("scenario", [0])[0]
@@ -51,7 +51,7 @@ def contact_stats(env_id: str, act: Act, episodes: int, seed: int, env_kwargs: d
                 pos = np.array([h.state.p_pos for h in hunters])
                 dist = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(hunters))
                 overlap += (dist < 2 * hunters[0].size).any(axis=1)
-                pincer += [any(_pincers(scenario, h, p, [o for o in hunters if o is not h]) for p in prey)
+                pincer += [any(pincer_count(scenario, h, p, [o for o in hunters if o is not h]) for p in prey)
                            for h in hunters]
         assert dones.all(), "tag episodes are 25 steps"
         hits.append(hit)

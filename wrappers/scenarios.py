@@ -94,18 +94,17 @@ def split_tag(env: ParallelEnv, agents: list[str], rewards: dict[str, float],
         team[a] = float(rewards[a])
         if agent.adversary:
             ind[a] = 10.0 * sum(scenario.is_collision(p, agent) for p in prey)
-            others = [h for h in hunters if h is not agent]
-            if overlap_penalty:
+            if overlap_penalty or pincer_bonus:  # (shaping only: the default split does no extra work)
+                others = [h for h in hunters if h is not agent]
                 ind[a] -= overlap_penalty * sum(scenario.is_collision(h, agent) for h in others)
-            if pincer_bonus:
-                ind[a] += pincer_bonus * sum(_pincers(scenario, agent, p, others) for p in prey)
+                ind[a] += pincer_bonus * sum(pincer_count(scenario, agent, p, others) for p in prey)
             score[a] = team[a]
         else:
             ind[a], score[a] = team[a], 0.0
     return Split(team, ind, score, team)
 
 
-def _pincers(scenario: Any, hunter: Any, prey: Any, others: list[Any]) -> int:
+def pincer_count(scenario: Any, hunter: Any, prey: Any, others: list[Any]) -> int:
     """How many of ``others`` touch ``prey`` from the side opposite ``hunter`` (0 unless ``hunter``
     touches it too): their offsets from the prey have a negative dot product."""
     if not scenario.is_collision(prey, hunter):
