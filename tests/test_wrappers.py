@@ -25,7 +25,7 @@ from sb3_magac.wrappers import (
     mpe2_module,
     parse_env_id,
 )
-from sb3_magac.wrappers.scenarios import split_tag
+from sb3_magac.wrappers.scenarios import split_cover, split_tag
 
 EPISODE = 25  # the default max_cycles
 simple_spread = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}")  # v3 in mpe2 1.1, v4 in 1.2
@@ -514,7 +514,7 @@ def test_tag_layout_learning_prey_is_padded() -> None:
     venv.close()
 
 
-@pytest.mark.parametrize("reward", ["individual", "team"])
+@pytest.mark.parametrize("reward", ["individual", "team", "score+individual"])
 def test_learning_reward_option_changes_the_reward_not_the_score(reward: str) -> None:
     """``reward=`` picks what the VecEnv returns; the trajectories and the episode scores stay the default's."""
     default, other = make_vec_env("tag-3v1", n_envs=2, seed=4), make_vec_env("tag-3v1", n_envs=2, seed=4, reward=reward)
@@ -525,16 +525,18 @@ def test_learning_reward_option_changes_the_reward_not_the_score(reward: str) ->
         obs_o, rew_o, done_o, infos_o = other.step(act)
         np.testing.assert_array_equal(obs_d, obs_o)
         np.testing.assert_array_equal(done_d, done_o)
-        want = np.array([i[f"{reward}_reward"] for i in infos_o], dtype=np.float32)
+        want = np.array([i["score"] + i["individual_reward"] if reward == "score+individual" else i[f"{reward}_reward"]
+                         for i in infos_o], dtype=np.float32)
         np.testing.assert_array_equal(rew_o, want)
         np.testing.assert_array_equal(rew_d, [i["score"] for i in infos_d])
-        n_contacts += int(np.sum(want != 0))
+        n_contacts += int(np.sum(want != rew_d)) if reward == "score+individual" else int(np.sum(want != 0))
         for d, o in zip(infos_d, infos_o):
             if "episode" in d:
                 n_ends += 1
                 assert o["episode"]["r"] == d["episode"]["r"]
     assert n_ends == 3 * 6 and n_contacts > 0  # the comparison saw episode ends and nonzero rewards
-    with pytest.raises(ValueError, match=r"unknown reward 'bonus'; use one of \('score', 'individual', 'team'\)"):
+    listed = r"\('score', 'individual', 'team', 'score\+individual'\)"
+    with pytest.raises(ValueError, match=rf"unknown reward 'bonus'; use one of {listed}"):
         make_vec_env("cover-3", reward="bonus")
     default.close()
     other.close()
@@ -602,6 +604,43 @@ def test_tag_pincer_bonus_counts_predators_on_the_opposite_side(offsets, bonus) 
     np.testing.assert_allclose([shaped.individual[a] - plain.individual[a] for a in names], b * np.array(bonus))
     for field in ("team", "score", "reward"):
         assert getattr(shaped, field) == getattr(plain, field)
+
+
+@pytest.mark.parametrize("agents", [
+    [(0.1, 0.0), (0.9, 0.0), (0.5, 0.5)],  # each agent nearest to one landmark
+    [(0.0, 0.5), (0.9, 0.0), (3.0, 3.0)],  # the first nearest to two, the third to none (D = 0)
+    [(0.5, 0.0), (0.5, 0.0), (0.0, 1.0)],  # a tie for two landmarks: neither of the two gains there
+])
+def test_cover_difference_reward_is_the_team_reward_less_the_team_reward_without_the_agent(agents) -> None:
+    """``difference_reward=w``: each agent's individual reward gains w * (G - G without the agent), G being
+    simple_spread's team reward (minus the summed nearest-agent distances to the landmarks), recomputed
+    here by brute force; team reward, score and the VecEnv reward are the unshaped split's."""
+    w = 2.5
+    env = make_parallel_env("cover-3", reward="individual", difference_reward=w)
+    env.reset(seed=0)
+    world = env.unwrapped.world
+    for lm, pos in zip(world.landmarks, [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)], strict=True):
+        lm.state.p_pos = np.array(pos)
+    for a, pos in zip(world.agents, agents, strict=True):
+        a.state.p_pos = np.array(pos)
+
+    def team(without: int | None = None) -> float:
+        return -sum(min(np.linalg.norm(np.array(p) - lm.state.p_pos) for j, p in enumerate(agents) if j != without)
+                    for lm in world.landmarks)
+
+    names = [a.name for a in world.agents]
+    expected = [team() - team(without=i) for i in range(3)]
+    assert min(expected) >= 0 and max(expected) > 0
+    plain, shaped = split_cover(env.env, names, {}), env.split(env.env, names, {})
+    assert plain.team[names[0]] == pytest.approx(team())
+    np.testing.assert_allclose([shaped.individual[a] - plain.individual[a] for a in names], w * np.array(expected))
+    for field in ("team", "score", "reward"):
+        assert getattr(shaped, field) == getattr(plain, field)
+    for bad in (-1.0, "yes", True):
+        with pytest.raises(ValueError, match="difference_reward must be a number >= 0"):
+            make_vec_env("cover-3", difference_reward=bad)
+    with pytest.raises(ValueError, match=r"unknown kwarg\(s\) \['difference_reward'\] for env 'tag-3v1'"):
+        make_vec_env("tag-3v1", difference_reward=1.0)
 
 
 # ----- 8. subprocess mode --------------------------------------------------------------------------------

@@ -8,7 +8,8 @@
 
 (tag's ``overlap_penalty=c`` subtracts ``c`` from a predator's individual reward for each other predator
 it overlaps, ``pincer_bonus=b`` adds ``b`` for each other predator touching the same prey from the
-opposite side: shaping terms for the learners, never part of the score.)
+opposite side; cover's ``difference_reward=w`` adds w times each agent's difference reward D_i to its
+individual reward: shaping terms for the learners, never part of the score.)
 
 (DESIGN.md, "The scenarios and the score".) Each family resolves to the newest version mpe2 installs
 (``simple_spread_v3`` / ``simple_formation_v1`` / ``simple_tag_v3`` in mpe2 1.1, ``_v4`` / ``_v2`` /
@@ -49,21 +50,46 @@ class Split(NamedTuple):
 
 
 SplitFn = Callable[[ParallelEnv, list[str], dict[str, float]], Split]
-LEARNING_REWARDS = ("score", "individual", "team")
+LEARNING_REWARDS = ("score", "individual", "team", "score+individual")
 
 
 def _agent(world: Any, name: str) -> Any:
     return next(a for a in world.agents if a.name == name)
 
 
-def split_cover(env: ParallelEnv, agents: list[str], rewards: dict[str, float]) -> Split:
+def split_cover(env: ParallelEnv, agents: list[str], rewards: dict[str, float],
+                difference_reward: float = 0.0) -> Split:
     """simple_spread: team = ``global_reward`` (minus the summed nearest-agent distances), individual =
-    ``reward(agent)`` (minus its collisions); each agent-step scores team + individual."""
+    ``reward(agent)`` (minus its collisions); each agent-step scores team + collisions.
+
+    ``difference_reward=w`` adds w times the agent's difference reward (Wolpert & Tumer's D_i = G(z) -
+    G(z_-i), ``coverage_difference``) to its individual reward: a shaping term for the learners, never
+    part of the score. (D_i is about a tenth of G's size per step at N = 10: w = N puts the two on one
+    scale.)"""
     base = env.unwrapped
     team = float(base.scenario.global_reward(base.world))
-    ind = {a: float(base.scenario.reward(_agent(base.world, a), base.world)) for a in agents}
-    score = {a: team + ind[a] for a in agents}
+    collisions = {a: float(base.scenario.reward(_agent(base.world, a), base.world)) for a in agents}
+    score = {a: team + collisions[a] for a in agents}
+    ind = collisions
+    if difference_reward:
+        diff = coverage_difference(base.world)
+        ind = {a: collisions[a] + difference_reward * diff[a] for a in agents}
     return Split({a: team for a in agents}, ind, score, score)
+
+
+def coverage_difference(world: Any) -> dict[str, float]:
+    """Each agent's difference reward on simple_spread's team reward G = -sum_l min_j |p_j - l|: G less
+    G recomputed without the agent, i.e. for every landmark it is the nearest agent to, the second-nearest
+    agent's distance minus its own (>= 0; 0 for an agent nearest to no landmark). It moves exactly as G
+    does with the agent's own position, without the other agents' noise (N = 10: one term in ten)."""
+    agents = np.array([a.state.p_pos for a in world.agents])  # (N, 2)
+    marks = np.array([m.state.p_pos for m in world.landmarks])  # (L, 2)
+    dist = np.linalg.norm(agents[:, None, :] - marks[None, :, :], axis=-1)  # (N, L)
+    diff = np.zeros(len(agents))
+    if len(agents) > 1:
+        two = np.partition(dist, 1, axis=0)[:2]  # (2, L): the nearest and second-nearest distances
+        np.add.at(diff, dist.argmin(axis=0), two[1] - two[0])
+    return {a.name: float(d) for a, d in zip(world.agents, diff, strict=True)}
 
 
 def split_shared(env: ParallelEnv, agents: list[str], rewards: dict[str, float]) -> Split:
@@ -123,7 +149,9 @@ class RewardSplit(BaseParallelWrapper):
     :param agent_obs_dims: unpadded observation size per agent (read by ``MultiAgentVecEnv``).
     :param reward: the learning reward, one of ``LEARNING_REWARDS``: ``"score"`` (default), or the
         ``"individual"`` / ``"team"`` reward of the split (what MAGAC's local / global critic learns), so
-        a single-critic learner (SAC, MAAC, MASAC, MADDPG) can be given the same signal.
+        a single-critic learner (SAC, MAAC, MASAC, MADDPG) can be given the same signal, or
+        ``"score+individual"``, the two summed (the score plus a shaping term such as cover's
+        ``difference_reward``; on cover without one it counts the agent's collisions twice).
     """
 
     def __init__(self, env: ParallelEnv, split: SplitFn, agent_obs_dims: dict[str, int],
@@ -132,7 +160,6 @@ class RewardSplit(BaseParallelWrapper):
         if reward not in LEARNING_REWARDS:
             raise ValueError(f"unknown reward {reward!r}; use one of {LEARNING_REWARDS}")
         self.split, self.reward = split, reward
-        self._field = "reward" if reward == "score" else reward  # the Split field returned by step()
         self.agent_obs_dims = dict(agent_obs_dims)
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -141,7 +168,9 @@ class RewardSplit(BaseParallelWrapper):
         for a in rewards:
             infos[a] = {**infos.get(a, {}), "team_reward": split.team[a], "individual_reward": split.individual[a],
                         "score": split.score[a], "env_reward": float(rewards[a])}
-        return obs, getattr(split, self._field), terms, truncs, infos
+        if self.reward == "score+individual":
+            return obs, {a: split.reward[a] + split.individual[a] for a in rewards}, terms, truncs, infos
+        return obs, getattr(split, "reward" if self.reward == "score" else self.reward), terms, truncs, infos
 
 
 @dataclass(frozen=True)
@@ -154,12 +183,17 @@ class ScenarioSpec:
 
 
 WRAPPER_KWARGS = {"prey": "tag only: 'random' (default), 'flee' or 'learn'",
-                  "reward": "the VecEnv's learning reward: 'score' (default), 'individual' or 'team'",
+                  "reward": "the VecEnv's learning reward: 'score' (default), 'individual', 'team' or "
+                            "'score+individual'",
                   "overlap_penalty": "tag only: subtracted from a predator's individual reward for each other "
                                      "predator it overlaps (default 0; the score is unchanged)",
                   "pincer_bonus": "tag only: added to a predator's individual reward for each other predator "
-                                  "touching the same prey from the opposite side (default 0; the score is unchanged)"}
+                                  "touching the same prey from the opposite side (default 0; the score is unchanged)",
+                  "difference_reward": "cover only: w adds w times each agent's difference reward (its own "
+                                       "share of the team reward) to its individual reward (default 0; the score "
+                                       "is unchanged)"}
 TAG_SHAPING = ("overlap_penalty", "pincer_bonus")  # split_tag's shaping terms: numbers >= 0
+SHAPING = {split_tag: TAG_SHAPING, split_cover: ("difference_reward",)}  # a split's shaping kwargs
 FAMILIES = ("cover-N", "formation-N", "tag-PvQ", "<any mpe2 module or family, e.g. simple_line>")
 
 
@@ -219,7 +253,7 @@ def valid_kwargs(env_id: str) -> list[str]:
     spec = parse_env_id(env_id)
     params = inspect.signature(_env_module(spec).raw_env.__init__).parameters
     own = [k for k in params if k != "self" and (k not in spec.fixed or k == "num_obstacles")]
-    extra = ["prey", "reward", *TAG_SHAPING] if spec.split is split_tag else ["reward"]
+    extra = ["reward", *SHAPING.get(spec.split, ()), *(["prey"] if spec.split is split_tag else [])]
     return sorted(set(own) | set(extra))
 
 
@@ -233,12 +267,12 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
         raise ValueError(f"unknown kwarg(s) {unknown} for env {env_id!r}; valid: {', '.join(allowed)}")
     kwargs = {"continuous_actions": True, "max_cycles": 25, **spec.fixed, **env_kwargs}
     prey, reward = kwargs.pop("prey", "random"), kwargs.pop("reward", "score")
-    split, shaping = spec.split, {k: kwargs.pop(k) for k in TAG_SHAPING if k in kwargs}
+    split, shaping = spec.split, {k: kwargs.pop(k) for k in SHAPING.get(spec.split, ()) if k in kwargs}
     for key, value in shaping.items():
         if not isinstance(value, int | float) or isinstance(value, bool) or value < 0:
             raise ValueError(f"{key} must be a number >= 0, got {value!r}")
     if any(shaping.values()):
-        split = functools.partial(split_tag, **{k: float(v) for k, v in shaping.items()})
+        split = functools.partial(spec.split, **{k: float(v) for k, v in shaping.items()})
     env = _env_module(spec).parallel_env(**kwargs)
     if spec.split is split_tag and prey != "learn":
         if prey not in PREY_POLICIES:
