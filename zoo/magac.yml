@@ -74,12 +74,20 @@ cover-3: &cover3
 #   (-550.53, -574.40, -659.32): 61.2 ahead in the mean (p = 0.20), inside SAC's CI. With seeds 3 and 4
 #   (--seeds 0 1 2 3 4, session 27: -629.69, -519.36): -549.96 +- 57.94 vs SAC -580.65 +- 58.19, 30.7 ahead
 #   (p = 0.33), a tie.
+# Since session 36 each agent also learns 3 times its difference reward (D_i = the team reward less the
+#   team reward recomputed without it: its own share of the coverage): env_kwargs reward score+individual,
+#   difference_reward 3. 1000 episodes (the command above + -params "env_kwargs:{reward: score+individual,
+#   difference_reward: 3, num_agent_neighbors: 2, num_landmark_neighbors: 3}"): -501.56, -513.65, -506.76 =
+#   -507.32 +- 15.07 (seeds 0-2, 1219-1274 s a run), +163.8 on the entry before (p < 0.001; every seed
+#   +155 or more), past its 5000-episode score; SAC given the same (zoo/sac.yml) -525.80 +- 37.56, 18.5
+#   behind (p = 0.16). The difference reward alone (reward individual, difference_reward 10) diverges:
+#   -1910.54 (seed 0). docs/results.md, session 36.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
   batch_size: 256
   global_reward: reward
-  env_kwargs: {num_agent_neighbors: 2, num_landmark_neighbors: 3}
+  env_kwargs: {reward: score+individual, difference_reward: 3, num_agent_neighbors: 2, num_landmark_neighbors: 3}
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
                   critic_graph_layers: 0, encoder_init: default, critic_encoder: false}
 

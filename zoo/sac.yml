@@ -29,11 +29,15 @@ cover-3:
 #   --algos magac sac --envs cover-10 --seeds 0 1 2 --budget paper, session 26): -550.53, -574.40, -659.32 =
 #   -594.75 +- 142.06 (seed 2 stalled near -660 from 62.5k env steps on; 1758-2102 s a run). With seeds 3
 #   and 4 (--seeds 0 1 2 3 4, session 27: -540.05, -578.93): -580.65 +- 58.19, MAGAC -549.96 +- 57.94.
+# Since session 36 MAGAC's difference reward (zoo/magac.yml; env_kwargs reward score+individual,
+#   difference_reward 3): 1000 episodes -542.89, -514.18, -520.32 = -525.80 +- 37.56 (seeds 0-2, 736-872 s
+#   a run), +135.9 on the entry before (p < 0.001); difference_reward 10 -579.30, the difference reward
+#   alone (reward individual, 10) -1035.24 (seed 0 each). MAGAC -507.32 +- 15.07. docs/results.md, session 36.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
   batch_size: 1280
-  env_kwargs: {num_agent_neighbors: 2, num_landmark_neighbors: 3}
+  env_kwargs: {reward: score+individual, difference_reward: 3, num_agent_neighbors: 2, num_landmark_neighbors: 3}
 
 formation-3:
   <<: *table1
