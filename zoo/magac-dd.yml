@@ -38,13 +38,15 @@ cover-3: &cover3
 
 # MAGAC's cover-10 entry (zoo/magac.yml: SAC's settings and critic, no graph, the fixed-size
 #   observations; since session 21 critics on the raw observations) with the dual critic (session 11;
-#   before: the paper's Table 1); batch 256 joint samples as MAGAC's since session 24. Not run on cover-10.
+#   before: the paper's Table 1); batch 256 joint samples as MAGAC's since session 24, and MAGAC's
+#   difference reward since session 36 (the global critic learns the score plus 3 times the agent's
+#   difference reward, the local critic collisions + 3 times it). Not run on cover-10.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
   batch_size: 256
   global_reward: reward
-  env_kwargs: {num_agent_neighbors: 2, num_landmark_neighbors: 3}
+  env_kwargs: {reward: score+individual, difference_reward: 3, num_agent_neighbors: 2, num_landmark_neighbors: 3}
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
                   critic_graph_layers: 0, encoder_init: default, critic_encoder: false}
 
