@@ -64,8 +64,8 @@ def split_cover(env: ParallelEnv, agents: list[str], rewards: dict[str, float],
 
     ``difference_reward=w`` adds w times the agent's difference reward (Wolpert & Tumer's D_i = G(z) -
     G(z_-i), ``coverage_difference``) to its individual reward: a shaping term for the learners, never
-    part of the score. (D_i is about a tenth of G's size per step at N = 10: w = N puts the two on one
-    scale.)"""
+    part of the score. Learned beside the score (``reward="score+individual"``, w = 3: zoo's cover-10
+    entries); alone it does not learn (docs/results.md, session 36)."""
     base = env.unwrapped
     team = float(base.scenario.global_reward(base.world))
     collisions = {a: float(base.scenario.reward(_agent(base.world, a), base.world)) for a in agents}
@@ -160,6 +160,7 @@ class RewardSplit(BaseParallelWrapper):
         if reward not in LEARNING_REWARDS:
             raise ValueError(f"unknown reward {reward!r}; use one of {LEARNING_REWARDS}")
         self.split, self.reward = split, reward
+        self._field = "reward" if reward in ("score", "score+individual") else reward  # returned (+ individual)
         self.agent_obs_dims = dict(agent_obs_dims)
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -170,7 +171,7 @@ class RewardSplit(BaseParallelWrapper):
                         "score": split.score[a], "env_reward": float(rewards[a])}
         if self.reward == "score+individual":
             return obs, {a: split.reward[a] + split.individual[a] for a in rewards}, terms, truncs, infos
-        return obs, getattr(split, "reward" if self.reward == "score" else self.reward), terms, truncs, infos
+        return obs, getattr(split, self._field), terms, truncs, infos
 
 
 @dataclass(frozen=True)
