@@ -81,7 +81,9 @@ cover-3: &cover3
 #   -507.32 +- 15.07 (seeds 0-2, 1219-1274 s a run), +163.8 on the entry before (p < 0.001; every seed
 #   +155 or more), past its 5000-episode score; SAC given the same (zoo/sac.yml) -525.80 +- 37.56, 18.5
 #   behind (p = 0.16). The difference reward alone (reward individual, difference_reward 10) diverges:
-#   -1910.54 (seed 0). docs/results.md, session 36.
+#   -1910.54 (seed 0). docs/results.md, session 36. Seeds 3 and 4 (session 37, this entry as it stands):
+#   -494.53, -515.92, so -506.48 +- 10.89 over seeds 0-4 (1118-1274 s a run); SAC -523.73 +- 17.38 (5 seeds),
+#   17.25 behind (p = 0.054): larger than MAGAC's CI, 0.13 short of SAC's.
 cover-10:
   <<: *table1
   n_timesteps: 1250000

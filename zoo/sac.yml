@@ -33,6 +33,7 @@ cover-3:
 #   difference_reward 3): 1000 episodes -542.89, -514.18, -520.32 = -525.80 +- 37.56 (seeds 0-2, 736-872 s
 #   a run), +135.9 on the entry before (p < 0.001); difference_reward 10 -579.30, the difference reward
 #   alone (reward individual, 10) -1035.24 (seed 0 each). MAGAC -507.32 +- 15.07. docs/results.md, session 36.
+#   Seeds 3 and 4 (session 37): -508.49, -532.77, so -523.73 +- 17.38 over seeds 0-4; MAGAC -506.48 +- 10.89.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
