@@ -28,10 +28,15 @@ cover-3:
 #   (sb3-magac train --algo maac --env cover-10 -n 250000 --env-kwargs num_agent_neighbors:2
 #   num_landmark_neighbors:3 --final-episodes 1000) -700.38 (seed 0) against -909.72 with the full
 #   observations (docs/results.md); seeds 1, 2 (session 27) -668.10, -706.57: -691.68 +- 51.31.
+# Since session 37 MAGAC's and SAC's difference reward (zoo/magac.yml; env_kwargs reward score+individual,
+#   difference_reward 3): 1000 episodes (the command above + -params "env_kwargs:{reward: score+individual,
+#   difference_reward: 3, num_agent_neighbors: 2, num_landmark_neighbors: 3}") -592.34, -606.67, -624.70 =
+#   -607.90 +- 40.28 (seeds 0-2, 1499-1644 s a run), +83.8 on the entry before (p = 0.006). MAGAC
+#   -506.48 +- 10.89, SAC -523.73 +- 17.38 (5 seeds each). docs/results.md, session 37.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
-  env_kwargs: {num_agent_neighbors: 2, num_landmark_neighbors: 3}
+  env_kwargs: {reward: score+individual, difference_reward: 3, num_agent_neighbors: 2, num_landmark_neighbors: 3}
 
 # the paper's Table 1 at the paper's budget (not tuned here)
 formation-3:
