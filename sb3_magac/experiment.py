@@ -33,6 +33,7 @@ import re
 import shlex
 import sys
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,7 +46,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
 from .common.evaluation import ScoreLogCallback, confidence_interval, episode_scores
 from .common.off_policy import AgentLayout, MultiAgentOffPolicyAlgorithm, load_checked
-from .hyperparams import ZooError, algo_class, check_entry, hyperparams_for, merge, split_entry
+from .hyperparams import ZooError, algo_class, check_entry, hyperparams_for, merge, split_entry, unread_reward_kwargs
 from .stopping import held
 from .wrappers import make_vec_env
 
@@ -359,7 +360,11 @@ def resolve_config(algo: str, env_id: str, params: dict[str, Any], env_kwargs: d
     config = merge(entry, params)
     if env_kwargs:
         config = merge(config, {"env_kwargs": env_kwargs})
-    return check_entry(algo, config, f"zoo/{algo}.yml[{key}] with overrides")
+    config = check_entry(algo, config, f"zoo/{algo}.yml[{key}] with overrides")
+    if (why := unread_reward_kwargs(algo, config)) is not None:
+        warnings.warn(f"{algo} on {env_id}: {why} (the run would learn what it learns without them)", UserWarning,
+                      stacklevel=2)
+    return config
 
 
 def _check_policy_kwargs(model_cls: type[BaseAlgorithm], policy: str, policy_kwargs: dict[str, Any]) -> None:

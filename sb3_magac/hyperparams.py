@@ -23,6 +23,7 @@ from .maac import MAAC
 from .maddpg import MADDPG
 from .magac import MAGAC
 from .masac import MASAC
+from .wrappers.scenarios import SHAPING
 
 # name -> (class, default policy); issue 5's baselines register here too
 ALGOS: dict[str, tuple[type[BaseAlgorithm], str]] = {
@@ -143,6 +144,42 @@ def check_entry(algo: str, entry: dict[str, Any], where: str) -> dict[str, Any]:
             raise ZooError(f"{where}: {key}={value!r} has the wrong type ({type(value).__name__}); "
                            f"{algo} expects {_type_name(hints[key])} (default {params[key].default!r})")
     return entry
+
+
+def unread_reward_kwargs(algo: str, config: dict[str, Any]) -> str | None:
+    """Why the ``env_kwargs`` of ``config`` that shape the learning reward cannot reach ``algo``'s update, or
+    ``None`` when they do (or there are none).
+
+    The VecEnv gives a learner three rewards (DESIGN.md's table): its reward (the ``reward`` kwarg's choice;
+    shaping terms such as ``difference_reward`` enter it only through the individual reward, so with
+    ``reward: individual`` or ``score+individual``), the ``team_reward`` info (no kwarg changes it) and the
+    ``individual_reward`` info (shaping terms included). An algorithm with ``global_reward: team`` (MAGAC's,
+    MASAC's default) learns the team reward alone, plus, with ``dual_critic: true``, the individual reward in
+    its local critic (eq. 13); the others learn the VecEnv reward.
+    """
+    env_kwargs = config.get("env_kwargs") or {}
+    reward = env_kwargs.get("reward", "score")
+    shaping = sorted({k for keys in SHAPING.values() for k in keys if env_kwargs.get(k)})
+    if reward == "score" and not shaping:
+        return None
+    params = _parameters(algo_class(algo)[0])
+
+    def value(key: str) -> Any:
+        return config[key] if key in config else params[key].default if key in params else None
+
+    reads_reward = value("global_reward") in (None, "reward")
+    reads_individual = bool(value("dual_critic"))
+    if reward != "score" and not reads_reward:
+        return (f"env_kwargs reward: {reward} sets the VecEnv reward, but {algo} with global_reward: team learns "
+                f"the team_reward info{' (and its local critic the individual reward)' if reads_individual else ''}"
+                f": set global_reward: reward for it to learn it, or drop the kwarg")
+    if shaping and not reads_individual and not (reads_reward and reward in ("individual", "score+individual")):
+        fix = ("set reward: score+individual (the score plus the shaping) or reward: individual" if reads_reward
+               else "set global_reward: reward and reward: score+individual")
+        return (f"env_kwargs {', '.join(shaping)} shape{'s' if len(shaping) == 1 else ''} the individual reward, "
+                f"which {algo} never learns here "
+                f"(reward: {reward}{'' if reads_reward else ', global_reward: team'}): {fix}")
+    return None
 
 
 def _type_name(tp: Any) -> str:

@@ -18,7 +18,7 @@ import pytest
 import yaml
 
 from sb3_magac.experiment import checkout_commit, checkout_diff, installed_commit
-from sb3_magac.hyperparams import ALGOS, hyperparams_for, load_zoo, merge, zoo_algos
+from sb3_magac.hyperparams import ALGOS, hyperparams_for, load_zoo, merge, unread_reward_kwargs, zoo_algos
 
 SCRIPT = Path(sys.executable).with_name("sb3-magac")
 ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONUNBUFFERED": "1"}
@@ -190,6 +190,7 @@ def test_every_zoo_entry_builds(algo: str) -> None:
     for env_id in zoo:
         target = "cover-3" if env_id == "default" else env_id
         config = resolve_config(algo, target, {"buffer_size": 1000}, {})
+        assert unread_reward_kwargs(algo, config) is None, (algo, env_id)  # its reward kwargs reach the update
         model, env = build(TrainSpec(algo=algo, env_id=target), config)
         try:
             assert model.n_envs == env.num_envs == config.get("n_envs", 1) * env.num_agents
@@ -198,6 +199,33 @@ def test_every_zoo_entry_builds(algo: str) -> None:
             assert actions.shape == (env.num_envs, *env.action_space.shape)
         finally:
             env.close()
+
+
+DR3 = {"reward": "score+individual", "difference_reward": 3}  # cover-10's entries: the difference reward
+
+
+@pytest.mark.parametrize("algo, params, env_kwargs, fix, mended", [
+    ("masac", {}, DR3, "set global_reward: reward", ({"global_reward": "reward"}, DR3)),
+    ("magac", {"global_reward": "team"}, {"difference_reward": 3},
+     "set global_reward: reward and reward: score\\+individual", ({"global_reward": "reward"}, DR3)),
+    ("sac", {}, {"difference_reward": 3}, "set reward: score\\+individual", ({}, DR3)),
+    ("maddpg", {"global_reward": "team"}, {"reward": "individual"}, "set global_reward: reward",
+     ({"global_reward": "reward"}, {"reward": "individual"})),
+])
+def test_a_reward_kwarg_the_update_never_reads_warns(algo: str, params: dict, env_kwargs: dict, fix: str,
+                                                      mended: tuple[dict, dict]) -> None:
+    """A reward kwarg (or shaping term) that the algorithm's update cannot see would leave the run learning
+    what it learns without it (MASAC on cover-10, session 37: -933.00 both ways): a warning names the fix,
+    and the fix silences it."""
+    import warnings
+
+    from sb3_magac.experiment import resolve_config
+
+    with pytest.warns(UserWarning, match=f"{algo} on cover-3: .*{fix}"):
+        resolve_config(algo, "cover-3", params, env_kwargs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        resolve_config(algo, "cover-3", *mended)
 
 
 # MAGAC-DD's tag entries are tuned on their own (sessions 16-18, zoo/magac-dd.yml): w2 held at 1, the
