@@ -83,7 +83,9 @@ cover-3: &cover3
 #   behind (p = 0.16). The difference reward alone (reward individual, difference_reward 10) diverges:
 #   -1910.54 (seed 0). docs/results.md, session 36. Seeds 3 and 4 (session 37, this entry as it stands):
 #   -494.53, -515.92, so -506.48 +- 10.89 over seeds 0-4 (1118-1274 s a run); SAC -523.73 +- 17.38 (5 seeds),
-#   17.25 behind (p = 0.054): larger than MAGAC's CI, 0.13 short of SAC's.
+#   17.25 behind (p = 0.054): larger than MAGAC's CI, 0.13 short of SAC's. Seeds 5 and 6 (session 38):
+#   -500.29, -492.73, so -503.63 +- 8.26 over seeds 0-6; SAC -520.67 +- 12.61 (7 seeds), 17.04 behind
+#   (p = 0.019): larger than both CIs.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
