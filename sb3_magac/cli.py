@@ -11,6 +11,7 @@ import argparse
 import shlex
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -442,8 +443,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+PACKAGE_DIR = Path(__file__).resolve().parent
+_python_format = warnings.formatwarning
+
+
+def format_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                   line: str | None = None) -> str:
+    """The package's own warnings as one line, as its errors are (``sb3-magac: warning: ...``); any other
+    library's in Python's format, with its source line."""
+    if Path(filename).resolve().is_relative_to(PACKAGE_DIR):
+        return f"sb3-magac: warning: {message}\n"
+    return _python_format(message, category, filename, lineno, line)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    warnings.formatwarning = format_warning
     try:
         with stop_signals():  # kill (SIGTERM) stops as Ctrl-C does: the model, or a checkpoint, is saved
             return args.func(args)
@@ -454,6 +469,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as err:
         print(f"sb3-magac: interrupted{f' ({err})' if isinstance(err, Stopped) else ''}", file=sys.stderr)
         return exit_status(err)
+    finally:
+        warnings.formatwarning = _python_format
 
 
 if __name__ == "__main__":

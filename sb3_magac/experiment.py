@@ -362,8 +362,8 @@ def resolve_config(algo: str, env_id: str, params: dict[str, Any], env_kwargs: d
         config = merge(config, {"env_kwargs": env_kwargs})
     config = check_entry(algo, config, f"zoo/{algo}.yml[{key}] with overrides")
     if (why := unread_reward_kwargs(algo, config)) is not None:
-        warnings.warn(f"{algo} on {env_id}: {why} (the run would learn what it learns without them)", UserWarning,
-                      stacklevel=2)
+        warnings.warn(f"{algo} on {env_id}: {why} (as it stands the run learns what it would learn without "
+                      "these env_kwargs)", UserWarning, stacklevel=2)
     return config
 
 

@@ -228,6 +228,15 @@ def test_a_reward_kwarg_the_update_never_reads_warns(algo: str, params: dict, en
         resolve_config(algo, "cover-3", *mended)
 
 
+def test_the_cli_says_its_warning_in_one_line(tmp_path: Path) -> None:
+    res = cli("train", "--algo", "sac", "--env", "cover-3", "-n", "200", "--final-episodes", "1", "--eval-freq", "0",
+              "--no-progress", "--env-kwargs", "difference_reward:3", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    warned = [x for x in res.stderr.splitlines() if "difference_reward" in x]
+    assert warned == [x for x in warned if x.startswith("sb3-magac: warning: sac on cover-3: ")] and len(warned) == 1
+    assert "resolve_config(" not in res.stderr  # not Python's format, with the source line under it
+
+
 # MAGAC-DD's tag entries are tuned on their own (sessions 16-18, zoo/magac-dd.yml): w2 held at 1, the
 # individual reward, the actor on its own encoder; plain MAGAC's actor follows the graph critic there.
 TUNED_DD_ENTRIES = ("tag-3v1", "tag-6v2")
