@@ -355,7 +355,8 @@ class TrainSpec:
 
 
 def resolve_config(algo: str, env_id: str, params: dict[str, Any], env_kwargs: dict[str, Any]) -> dict[str, Any]:
-    """The zoo entry for (algo, env_id) plus overrides, checked: what ``config.yml`` records."""
+    """The zoo entry for (algo, env_id) plus overrides, checked: what ``config.yml`` records. Warns when an env
+    kwarg that shapes the learning reward cannot reach the update (``hyperparams.unread_reward_kwargs``)."""
     entry, key = hyperparams_for(algo, env_id)
     config = merge(entry, params)
     if env_kwargs:
