@@ -169,6 +169,35 @@ def enqueue(study: Any, spec: BenchmarkSpec) -> int:
     return added
 
 
+def progress(spec: BenchmarkSpec, key: str) -> int:
+    """The agent-steps of a run's last checkpoint (0: none, so it starts from scratch)."""
+    found = checkpoints(run_dir(spec, *parse_key(key)))
+    return found[-1][0] if found else 0
+
+
+def resume_first(study: Any, spec: BenchmarkSpec) -> list[str]:
+    """Queue the grid's runs that have a checkpoint ahead of those that have none, most advanced first; the
+    keys put ahead ([] when the queue is in that order already, and left as it is).
+
+    A stopped worker puts its run back at the end of the queue (optuna pops queued trials in the order they
+    were queued), so without this a restart would train the grid's untouched seeds before it finishes the
+    half-done ones. The waiting runs are withdrawn (``withdraw``, which any worker popping one meanwhile
+    respects) and queued again in the new order; the grid's seed-major order holds among equals."""
+    states = _optuna().trial.TrialState
+    grid = [run_key(a, e, s) for s in spec.seeds for e in spec.envs for a in spec.algos]
+    waiting = [k for t in study.get_trials(deepcopy=False, states=(states.WAITING,))
+               if (k := t.user_attrs.get("run")) in grid]
+    done = {k: progress(spec, k) for k in waiting}
+    if waiting == sorted(waiting, key=lambda k: -done[k]):
+        return []
+    withdrawn, _ = withdraw(study, spec)
+    done.update({k: progress(spec, k) for k in withdrawn if k not in done})  # a dead worker's, re-queued by it
+    order = sorted(withdrawn, key=lambda k: (-done[k], grid.index(k)))
+    for key in order:
+        study.enqueue_trial({"run": key}, user_attrs={"run": key})
+    return [k for k in order if done[k]]
+
+
 def queue_url(spec: BenchmarkSpec) -> str:
     """The storage URL of this benchmark's queue (``--storage``, default: SQLite in the logs folder)."""
     return spec.storage or default_storage(spec.log_folder)
@@ -449,7 +478,8 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
                 f"no finished runs of the grid ({' '.join(spec.algos)} x {' '.join(spec.envs)} x seeds "
                 f"{' '.join(map(str, spec.seeds))}) under {spec.log_folder}; the tables there are left as they "
                 "are: check -f/--log-folder, --algos, --envs and --seeds, or drop --report to queue and run them")
-        out: dict[str, Any] = {"storage": queue_url(spec), "added": 0, "ran": 0, "failed": 0, "failed_workers": 0}
+        out: dict[str, Any] = {"storage": queue_url(spec), "added": 0, "resumed_first": [], "ran": 0, "failed": 0,
+                               "failed_workers": 0}
         out["table"], out["csv"], out["figures"] = write_tables(spec, found)
         if spec.transfer:
             out["transfer"], out["transfer_csv"] = write_transfer(spec)
@@ -457,6 +487,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     storage, study = open_queue(spec)
     check_run_settings(study, spec)
     added = 0 if worker_only else enqueue(study, spec)
+    ahead = [] if worker_only else resume_first(study, spec)
     children = [subprocess.Popen(worker_argv) for _ in range(workers - 1)] if worker_argv else []
     try:
         ran, failed = work(spec, study) if workers > 0 else (0, 0)
@@ -468,7 +499,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     finally:
         for child in children:
             child.wait()
-    out = {"storage": storage, "added": added, "ran": ran, "failed": failed,
+    out = {"storage": storage, "added": added, "resumed_first": ahead, "ran": ran, "failed": failed,
            "failed_workers": sum(c.returncode != 0 for c in children)}
     if not worker_only and workers > 0:  # queue-only leaves the tables of the runs so far as they are
         out["table"], out["csv"], out["figures"] = write_tables(spec)

@@ -277,6 +277,9 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
             del argv[i:i + 2]
         worker_argv = [sys.executable, "-m", "sb3_magac", *argv, "--worker"]
     res = benchmark(spec, args.workers, args.worker, worker_argv, args.report)
+    if res["resumed_first"]:
+        print(f"benchmark: {len(res['resumed_first'])} runs with a checkpoint queued ahead of the rest: "
+              + ", ".join(res["resumed_first"]))
     print(f"benchmark on {res['storage']}: {res['added']} runs queued now, {res['ran']} run by this worker"
           + (f", {res['failed']} failed (see above; re-running the command queues them again)"
              if res["failed"] else ""))

@@ -79,6 +79,19 @@ def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
     assert report.returncode == 0, report.stderr
     assert "| cover-3 | sac |" in (tmp_path / "bm" / "benchmark.md").read_text()
 
+    # the log folder carried to another machine without its models, replay buffers and queue (as this repo's
+    # .gitignore keeps benchmark folders under docs/benchmark): a fresh queue, every run found finished
+    import shutil
+
+    shutil.copytree(tmp_path / "bm", tmp_path / "other" / "bm", ignore=shutil.ignore_patterns("*.zip", "*.pkl", "*.db"))
+    moved = bench(tmp_path / "other", *grown)
+    assert moved.returncode == 0, moved.stderr
+    assert "6 runs queued now, 6 run by this worker" in moved.stdout and "training" not in moved.stdout
+    assert moved.stdout.count("| cover-3 |") == 3 and "cover-3_curves.png" in moved.stdout
+    assert {p: p.stat().st_mtime for p in (tmp_path / "other" / "bm").glob("*/cover-3_*/results.json")} == {
+        tmp_path / "other" / p.relative_to(tmp_path): p.stat().st_mtime
+        for p in (tmp_path / "bm").glob("*/cover-3_*/results.json")}  # copied, never rewritten
+
 
 def test_withdraw_takes_queued_runs_off_the_queue_until_queued_again(tmp_path: Path) -> None:
     from sb3_magac.benchmark import BenchmarkSpec, enqueue, open_queue, work
@@ -132,6 +145,29 @@ def test_withdraw_also_takes_the_run_of_a_dead_worker(tmp_path: Path) -> None:
     time.sleep(6)
     assert withdraw(study, spec) == (["magac|cover-3|0", "magac|cover-3|1"], [])
     assert sorted(t.state.name for t in study.get_trials()) == ["FAIL", "FAIL", "FAIL"]  # dead, withdrawn x2
+
+
+def test_runs_with_a_checkpoint_are_queued_ahead_of_untouched_ones(tmp_path: Path) -> None:
+    """A stopped run goes back at the end of the queue; the next ``benchmark`` moves it (most advanced first)
+    ahead of the runs not started, so a restart finishes half-done seeds before it begins new ones."""
+    from sb3_magac.benchmark import BenchmarkSpec, enqueue, open_queue, parse_key, resume_first, run_dir
+
+    spec = BenchmarkSpec(algos=ALGOS, envs=["cover-3"], seeds=[0, 1], log_folder=tmp_path)
+    _, study = open_queue(spec)
+    assert enqueue(study, spec) == 4
+
+    def waiting() -> list[str]:
+        return [t.user_attrs["run"] for t in study.get_trials() if t.state.name == "WAITING"]  # the pop order
+
+    assert resume_first(study, spec) == [] and len(study.get_trials()) == 4  # no checkpoint: left as queued
+    for key, steps in [("masac|cover-3|1", 300), ("magac|cover-3|1", 600)]:
+        run = run_dir(spec, *parse_key(key))
+        run.mkdir(parents=True)
+        (run / f"rl_model_{steps}_steps.zip").touch()
+    assert resume_first(study, spec) == ["magac|cover-3|1", "masac|cover-3|1"]
+    assert waiting() == ["magac|cover-3|1", "masac|cover-3|1", "magac|cover-3|0", "masac|cover-3|0"]
+    assert sorted(t.state.name for t in study.get_trials()) == ["FAIL"] * 4 + ["WAITING"] * 4  # withdrawn, re-queued
+    assert resume_first(study, spec) == [] and len(study.get_trials()) == 8  # in order now: untouched
 
 
 def test_a_killed_worker_is_resumed_from_its_checkpoint(tmp_path: Path) -> None:
@@ -212,8 +248,9 @@ def test_a_stopped_benchmark_saves_its_runs_at_the_stop_and_queues_them_again(tm
         assert f"training magac on cover-3: {total - t} agent-steps" in res.stdout  # resumed at the stop
         info = json.loads((run / "results.json").read_text())
         assert info["timesteps"] == total and not info["interrupted"]
-    states = sorted(t.state.name for t in _trials(tmp_path) if "run" in t.user_attrs)
-    assert states == ["COMPLETE", "COMPLETE", "FAIL", "FAIL"]  # one result per run
+    trials = [t for t in _trials(tmp_path) if "run" in t.user_attrs and not t.user_attrs.get("withdrawn")]
+    states = sorted(t.state.name for t in trials)
+    assert states == ["COMPLETE", "COMPLETE", "FAIL", "FAIL"]  # one result per run (withdrawn: put ahead, re-queued)
 
 
 def test_transfer_runs_the_cover3_model_untouched_at_other_n(tmp_path: Path) -> None:
