@@ -86,6 +86,9 @@ cover-3: &cover3
 #   17.25 behind (p = 0.054): larger than MAGAC's CI, 0.13 short of SAC's. Seeds 5 and 6 (session 38):
 #   -500.29, -492.73, so -503.63 +- 8.26 over seeds 0-6; SAC -520.67 +- 12.61 (7 seeds), 17.04 behind
 #   (p = 0.019): larger than both CIs.
+#   At the paper's budget (benchmark --algos magac sac --envs cover-10 --seeds 0 1 2 --budget paper -f
+#   docs/benchmark/c10-paper-dr, session 40): -505.66, -503.70 = -504.68 +- 12.44 (seeds 0, 1; 3102-3241 s a
+#   run), no better than at 1000 episodes; SAC -505.78 +- 11.90 (3 seeds), +1.10 (p = 0.74): a tie.
 cover-10:
   <<: *table1
   n_timesteps: 1250000

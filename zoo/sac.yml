@@ -35,6 +35,8 @@ cover-3:
 #   alone (reward individual, 10) -1035.24 (seed 0 each). MAGAC -507.32 +- 15.07. docs/results.md, session 36.
 #   Seeds 3 and 4 (session 37): -508.49, -532.77, so -523.73 +- 17.38 over seeds 0-4; MAGAC -506.48 +- 10.89.
 #   Seeds 5 and 6 (session 38): -522.18, -503.85, so -520.67 +- 12.61 over seeds 0-6; MAGAC -503.63 +- 8.26.
+#   At the paper's budget (benchmark ... --seeds 0 1 2 --budget paper -f docs/benchmark/c10-paper-dr, session
+#   40): -511.13, -501.89, -504.32 = -505.78 +- 11.90 (1925-2341 s a run); MAGAC -504.68 +- 12.44 (2 seeds).
 cover-10:
   <<: *table1
   n_timesteps: 1250000
