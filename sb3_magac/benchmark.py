@@ -152,6 +152,12 @@ def train_one(spec: BenchmarkSpec, algo: str, env_id: str, seed: int) -> dict[st
     return train_run(train, run_dir=path)
 
 
+def grid_keys(spec: BenchmarkSpec) -> list[str]:
+    """The grid's run keys in queue order: seed-major, so a partial benchmark has every cell of the first
+    seeds."""
+    return [run_key(algo, env_id, seed) for seed in spec.seeds for env_id in spec.envs for algo in spec.algos]
+
+
 def enqueue(study: Any, spec: BenchmarkSpec) -> int:
     """Queue every grid point not queued, running or done yet (a failed run is queued again); how many
     were added."""
@@ -159,13 +165,10 @@ def enqueue(study: Any, spec: BenchmarkSpec) -> int:
     queued = {t.user_attrs.get("run") for t in study.get_trials(
         deepcopy=False, states=(states.WAITING, states.RUNNING, states.COMPLETE))}
     added = 0
-    for seed in spec.seeds:  # seed-major: a partial benchmark has every cell of the first seeds
-        for env_id in spec.envs:
-            for algo in spec.algos:
-                key = run_key(algo, env_id, seed)
-                if key not in queued:
-                    study.enqueue_trial({"run": key}, user_attrs={"run": key})
-                    added += 1
+    for key in grid_keys(spec):
+        if key not in queued:
+            study.enqueue_trial({"run": key}, user_attrs={"run": key})
+            added += 1
     return added
 
 
@@ -184,7 +187,7 @@ def resume_first(study: Any, spec: BenchmarkSpec) -> list[str]:
     half-done ones. The waiting runs are withdrawn (``withdraw``, which any worker popping one meanwhile
     respects) and queued again in the new order; the grid's seed-major order holds among equals."""
     states = _optuna().trial.TrialState
-    grid = [run_key(a, e, s) for s in spec.seeds for e in spec.envs for a in spec.algos]
+    grid = grid_keys(spec)
     waiting = [k for t in study.get_trials(deepcopy=False, states=(states.WAITING,))
                if (k := t.user_attrs.get("run")) in grid]
     done = {k: progress(spec, k) for k in waiting}
@@ -253,7 +256,7 @@ def withdraw(study: Any, spec: BenchmarkSpec) -> tuple[list[str], list[str]]:
     """
     states = _optuna().trial.TrialState
     requeue_dead(study)  # a dead worker's run is queued again: withdrawn below
-    grid = {run_key(a, e, s) for s in spec.seeds for e in spec.envs for a in spec.algos}
+    grid = set(grid_keys(spec))
     withdrawn, running = [], []
     # optuna has no public verb that changes a trial it did not hand out: use the study's storage directly
     for trial in study.get_trials(deepcopy=False, states=(states.WAITING, states.RUNNING)):

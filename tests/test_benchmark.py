@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -81,8 +82,6 @@ def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
 
     # the log folder carried to another machine without its models, replay buffers and queue (as this repo's
     # .gitignore keeps benchmark folders under docs/benchmark): a fresh queue, every run found finished
-    import shutil
-
     shutil.copytree(tmp_path / "bm", tmp_path / "other" / "bm", ignore=shutil.ignore_patterns("*.zip", "*.pkl", "*.db"))
     moved = bench(tmp_path / "other", *grown)
     assert moved.returncode == 0, moved.stderr
