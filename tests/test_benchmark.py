@@ -212,8 +212,10 @@ def test_a_stopped_benchmark_saves_its_runs_at_the_stop_and_queues_them_again(tm
     """``kill`` (SIGTERM) to the benchmark process only: it stops its worker subprocess too, each worker
     saves a checkpoint of the stop and puts its run back on the queue; the next invocation goes on from
     those checkpoints, not from the periodic ones before them."""
-    total = 16 * 25 * 3
-    args = ["benchmark", "--algos", "magac", "--envs", "cover-3", "--seeds", "0", "1", "--budget", "16",
+    # 32 episodes: the zoo's learning_starts (1000 agent-steps, 13 episodes) come in a blink, the rest trains
+    # for seconds, so the worker subprocess (seconds of imports behind) is mid-run too at the stop
+    total = 32 * 25 * 3
+    args = ["benchmark", "--algos", "magac", "--envs", "cover-3", "--seeds", "0", "1", "--budget", "32",
             "--eval-episodes", "10", "--curve-evals", "2", "--curve-episodes", "5", "--checkpoints", "2", "-f", "bm"]
     proc = subprocess.Popen([str(SCRIPT), *args, "--workers", "2"], cwd=tmp_path, env=ENV, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
@@ -224,7 +226,7 @@ def test_a_stopped_benchmark_saves_its_runs_at_the_stop_and_queues_them_again(tm
         return len(monitor.read_text().splitlines()) - 1 if monitor.is_file() else 0
 
     deadline = time.time() + 300
-    while time.time() < deadline and min(episodes(r) for r in runs) < 9:  # past the first checkpoint (600)
+    while time.time() < deadline and min(episodes(r) for r in runs) < 17:  # past the first checkpoint (1200)
         time.sleep(0.2)
     seen = [episodes(r) for r in runs]
     proc.send_signal(signal.SIGTERM)  # the parent only, not its process group
