@@ -29,7 +29,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -275,19 +275,29 @@ def withdraw(study: Any, spec: BenchmarkSpec) -> tuple[list[str], list[str]]:
     return sorted(withdrawn), sorted(running)
 
 
-def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
-    """Pop and run queued grid points until none is waiting or running (or ``spec.max_runs`` are done); how
-    many this worker ran, and how many of those failed.
+class Worked(NamedTuple):
+    """What one worker did with the runs it popped: trained (to the end, or resumed and finished), found
+    finished already (their results.json read, nothing trained: a log folder carried without its queue), and
+    failed (among the trained)."""
+
+    trained: int
+    found: int
+    failed: int
+
+
+def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> Worked:
+    """Pop and run queued grid points until none is waiting or running (or ``spec.max_runs`` are trained).
 
     The run is the trial's ``run`` user attribute, whatever grid queued it: a worker helps with every run
     of its study (one study = one budget; another budget needs another ``--study-name``). Adding algorithms,
-    env ids or seeds to a study later queues just the new runs.
+    env ids or seeds to a study later queues just the new runs. A popped run that is finished already is
+    scored from its results.json and counted as found, not trained (nor toward ``max_runs``).
     """
     optuna = _optuna()
-    ran, failed = 0, 0
+    trained, found, failed = 0, 0, 0
 
     def objective(trial: Any) -> float:
-        nonlocal failed
+        nonlocal trained, found, failed
         if "run" not in trial.user_attrs:  # not a queued run: another worker took the last one first
             trial.set_user_attr("empty", True)
             raise optuna.TrialPruned("no queued run left")
@@ -296,6 +306,10 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
             raise optuna.TrialPruned(f"run {key} was withdrawn")
         trial.set_user_attr("worker", f"{os.uname().nodename}:{os.getpid()}")
         algo, env_id, seed = parse_key(key)
+        if (done := finished(run_dir(spec, algo, env_id, seed))) is not None:
+            found += 1
+            return float(done["score"])
+        trained += 1
         try:
             return float(train_one(spec, algo, env_id, seed)["score"])
         except KeyboardInterrupt:  # this worker was stopped (Ctrl-C, kill): its run goes back on the queue
@@ -309,17 +323,16 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> tuple[int, int]:
 
     states = optuna.trial.TrialState
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    while spec.max_runs is None or ran < spec.max_runs:
+    while spec.max_runs is None or trained < spec.max_runs:
         requeue_dead(study)
         waiting = study.get_trials(deepcopy=False, states=(states.WAITING,))
         if waiting:
             study.optimize(objective, n_trials=1, catch=(ValueError, RuntimeError))
-            ran += 1
             continue
         if not study.get_trials(deepcopy=False, states=(states.RUNNING,)):
-            return ran, failed
+            break
         time.sleep(poll)  # others are running: wait, in case one dies and its run comes back
-    return ran, failed  # --max-runs reached: stop between runs, never inside one
+    return Worked(trained, found, failed)  # --max-runs reached: stop between runs, never inside one
 
 
 # The grid's finished runs, per env id and algorithm: (run folder, its results.json), seeds in the grid's order.
@@ -481,7 +494,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
                 f"no finished runs of the grid ({' '.join(spec.algos)} x {' '.join(spec.envs)} x seeds "
                 f"{' '.join(map(str, spec.seeds))}) under {spec.log_folder}; the tables there are left as they "
                 "are: check -f/--log-folder, --algos, --envs and --seeds, or drop --report to queue and run them")
-        out: dict[str, Any] = {"storage": queue_url(spec), "added": 0, "resumed_first": [], "ran": 0, "failed": 0,
+        out: dict[str, Any] = {"storage": queue_url(spec), "added": 0, "resumed_first": [], "worked": Worked(0, 0, 0),
                                "failed_workers": 0}
         out["table"], out["csv"], out["figures"] = write_tables(spec, found)
         if spec.transfer:
@@ -493,7 +506,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     ahead = [] if worker_only else resume_first(study, spec)
     children = [subprocess.Popen(worker_argv) for _ in range(workers - 1)] if worker_argv else []
     try:
-        ran, failed = work(spec, study) if workers > 0 else (0, 0)
+        worked = work(spec, study) if workers > 0 else Worked(0, 0, 0)
     except KeyboardInterrupt:  # stopped (kill reaches this process only): stop the local workers too
         for child in children:
             if child.poll() is None:
@@ -502,7 +515,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     finally:
         for child in children:
             child.wait()
-    out = {"storage": storage, "added": added, "resumed_first": ahead, "ran": ran, "failed": failed,
+    out = {"storage": storage, "added": added, "resumed_first": ahead, "worked": worked,
            "failed_workers": sum(c.returncode != 0 for c in children)}
     if not worker_only and workers > 0:  # queue-only leaves the tables of the runs so far as they are
         out["table"], out["csv"], out["figures"] = write_tables(spec)

@@ -280,16 +280,18 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     if res["resumed_first"]:
         print(f"benchmark: {len(res['resumed_first'])} runs with a checkpoint queued ahead of the rest: "
               + ", ".join(res["resumed_first"]))
-    print(f"benchmark on {res['storage']}: {res['added']} runs queued now, {res['ran']} run by this worker"
-          + (f", {res['failed']} failed (see above; re-running the command queues them again)"
-             if res["failed"] else ""))
+    worked = res["worked"]
+    print(f"benchmark on {res['storage']}: {res['added']} runs queued now, {worked.trained} trained by this worker"
+          + (f", {worked.found} found finished" if worked.found else "")
+          + (f", {worked.failed} failed (see above; re-running the command queues them again)"
+             if worked.failed else ""))
     if "table" in res:
         print(Path(res["table"]).read_text(), end="")
         print(f"table:   {res['table']}, {res['csv']}\nfigures: {', '.join(str(p) for p in res['figures'])}")
     if "transfer" in res:
         print(Path(res["transfer"]).read_text(), end="")
         print(f"transfer: {res['transfer']}, {res['transfer_csv']}")
-    return 1 if res["failed_workers"] or res["failed"] else 0
+    return 1 if res["failed_workers"] or res["worked"].failed else 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

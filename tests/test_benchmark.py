@@ -56,7 +56,7 @@ def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
     before = {p: p.stat().st_mtime for p in (tmp_path / "bm").glob("*/cover-3_*/results.json")}
     again = bench(tmp_path, "--algos", *ALGOS, "--budget", "12")
     assert again.returncode == 0, again.stderr
-    assert "0 runs queued now, 0 run by this worker" in again.stdout
+    assert "0 runs queued now, 0 trained by this worker" in again.stdout
     assert len(_trials(tmp_path)) == len(trials)
     assert {p: p.stat().st_mtime for p in before} == before  # nothing trained again
 
@@ -64,16 +64,16 @@ def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
     table_time = (tmp_path / "bm" / "benchmark.md").stat().st_mtime
     queued = bench(tmp_path, *grown, "--workers", "0")  # queue only, for workers elsewhere
     assert queued.returncode == 0, queued.stderr
-    assert "2 runs queued now, 0 run by this worker" in queued.stdout and "table:" not in queued.stdout
+    assert "2 runs queued now, 0 trained by this worker" in queued.stdout and "table:" not in queued.stdout
     assert (tmp_path / "bm" / "benchmark.md").stat().st_mtime == table_time  # the table is left alone
     assert not list((tmp_path / "bm").glob("sac/*/results.json"))
     one = bench(tmp_path, *grown, "--worker", "--max-runs", "1")  # stops after one run, between runs
     assert one.returncode == 0, one.stderr
-    assert "0 runs queued now, 1 run by this worker" in one.stdout
+    assert "0 runs queued now, 1 trained by this worker" in one.stdout
     assert len(list((tmp_path / "bm").glob("sac/cover-3_*/results.json"))) == 1
     more = bench(tmp_path, *grown, "--worker")
     assert more.returncode == 0, more.stderr
-    assert "0 runs queued now, 1 run by this worker" in more.stdout and "failed" not in more.stdout
+    assert "0 runs queued now, 1 trained by this worker" in more.stdout and "failed" not in more.stdout
     assert {p: p.stat().st_mtime for p in before} == before
     assert len(list((tmp_path / "bm").glob("sac/cover-3_*/results.json"))) == 2
     report = bench(tmp_path, *grown, "--report")
@@ -85,7 +85,8 @@ def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
     shutil.copytree(tmp_path / "bm", tmp_path / "other" / "bm", ignore=shutil.ignore_patterns("*.zip", "*.pkl", "*.db"))
     moved = bench(tmp_path / "other", *grown)
     assert moved.returncode == 0, moved.stderr
-    assert "6 runs queued now, 6 run by this worker" in moved.stdout and "training" not in moved.stdout
+    assert "6 runs queued now, 0 trained by this worker, 6 found finished" in moved.stdout
+    assert "training" not in moved.stdout
     assert moved.stdout.count("| cover-3 |") == 3 and "cover-3_curves.png" in moved.stdout
     assert {p: p.stat().st_mtime for p in (tmp_path / "other" / "bm").glob("*/cover-3_*/results.json")} == {
         tmp_path / "other" / p.relative_to(tmp_path): p.stat().st_mtime
@@ -109,7 +110,7 @@ def test_withdraw_takes_queued_runs_off_the_queue_until_queued_again(tmp_path: P
     for trial in study.get_trials(deepcopy=False):  # as if a worker popped them while they were withdrawn
         if trial.state.name == "WAITING":
             study._storage.set_trial_user_attr(trial._trial_id, "withdrawn", True)
-    assert work(spec, study, poll=0.1) == (2, 0)  # both popped and skipped, untrained
+    assert work(spec, study, poll=0.1) == (0, 0, 0)  # both popped and skipped: neither trained nor found
     assert not list((tmp_path / "bm").glob("*/cover-3_*")) and not (tmp_path / "bm" / "benchmark.md").exists()
     assert sorted(t.state.name for t in study.get_trials()) == ["FAIL", "FAIL", "PRUNED", "PRUNED"]
     assert enqueue(study, BenchmarkSpec(algos=ALGOS, envs=["cover-3"], seeds=[1])) == 2  # queued again
@@ -274,7 +275,7 @@ def test_transfer_runs_the_cover3_model_untouched_at_other_n(tmp_path: Path) -> 
 
     again = bench(tmp_path, "--transfer", "--envs", "cover-3", "cover-5", "--seeds", "0", "--budget", "8")
     assert again.returncode == 0, again.stderr
-    assert "0 runs queued now, 0 run by this worker" in again.stdout
+    assert "0 runs queued now, 0 trained by this worker" in again.stdout
     assert hashlib.sha256(source.read_bytes()).hexdigest() == digest  # the source model is never retrained
 
 
