@@ -423,7 +423,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--workers", type=int, default=1,
                        help="worker processes on this machine; 0: only queue the grid (for --worker processes)")
     bench.add_argument("--worker", action="store_true", help="only work on the queue (another machine)")
-    bench.add_argument("--max-runs", type=_positive, help="each worker stops after this many runs (between runs)")
+    bench.add_argument("--max-runs", type=_positive,
+                       help="each worker stops after training this many runs (between runs; finished ones found "
+                            "in the folder do not count)")
     bench.add_argument("--report", action="store_true", help="only write the tables from the finished runs")
     bench.add_argument("--withdraw", action="store_true",
                        help="take the grid's queued runs off the queue (running ones are left alone)")
