@@ -111,6 +111,9 @@ cover-10:
 #   entry before, p = 0.004); MASAC given the same change -11.09 +- 0.44 (zoo/masac.yml): still a tie.
 # At the paper's budget (sb3-magac benchmark --algos magac masac --envs formation-3 --seeds 0 1 2 3 4
 #   --budget paper, session 29): -9.59 +- 0.15; MASAC -9.85 +- 0.41 (+0.26, p = 0.15: a tie by the CI rule).
+#   Seeds 5-7 (session 41, benchmark ... --seeds 0 1 2 3 4 5 6 7 --budget paper --checkpoints 10 -f
+#   docs/benchmark/f3-paper): -9.57, -9.44, -9.55, so -9.57 +- 0.09 over 8 seeds; MASAC -9.92 +- 0.23
+#   (+0.36, p = 0.007): first by more than both CIs.
 # Issue 3 (H=64, gamma 0.95, K=3): -9.59 +- 4.33 after 125k env steps, seed 0 (the paper's MAGAC: -18.18).
 formation-3:
   <<: *table1

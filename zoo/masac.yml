@@ -43,7 +43,8 @@ cover-10:
 #   -n 75000 --final-episodes 1000 --seed 0..4) -11.09 +- 0.44 (+1.21 on the entry before, p = 0.010;
 #   MAGAC with it -11.03 +- 0.43).
 # At the paper's budget (sb3-magac benchmark --algos magac masac --envs formation-3 --seeds 0 1 2 3 4
-#   --budget paper, session 29): -9.85 +- 0.41; MAGAC -9.59 +- 0.15 (p = 0.15).
+#   --budget paper, session 29): -9.85 +- 0.41; MAGAC -9.59 +- 0.15 (p = 0.15). Seeds 5-7 (session 41,
+#   -f docs/benchmark/f3-paper): -10.12, -10.09, -9.92, so -9.92 +- 0.23 over 8; MAGAC -9.57 +- 0.09 (p = 0.007).
 formation-3:
   <<: *table1
   gamma: 0.95
