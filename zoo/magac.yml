@@ -88,7 +88,8 @@ cover-3: &cover3
 #   (p = 0.019): larger than both CIs.
 #   At the paper's budget (benchmark --algos magac sac --envs cover-10 --seeds 0 1 2 --budget paper -f
 #   docs/benchmark/c10-paper-dr, session 40): -505.66, -503.70 = -504.68 +- 12.44 (seeds 0, 1; 3102-3241 s a
-#   run), no better than at 1000 episodes; SAC -505.78 +- 11.90 (3 seeds), +1.10 (p = 0.74): a tie.
+#   run), no better than at 1000 episodes; SAC -505.78 +- 11.90 (3 seeds), +1.10 (p = 0.74): a tie. Seed 2
+#   (session 41): -494.53, so -501.30 +- 14.76 (3 seeds); SAC -507.78 +- 8.89 (4), +6.48 (p = 0.21): a tie.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
