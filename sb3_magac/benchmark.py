@@ -123,11 +123,8 @@ def finished(path: Path) -> dict[str, Any] | None:
 
 
 def train_one(spec: BenchmarkSpec, algo: str, env_id: str, seed: int) -> dict[str, Any]:
-    """Train (or resume, or skip) one grid point; its results."""
+    """Train (or resume) one grid point; its results. ``work`` skips (and counts) the finished ones first."""
     path = run_dir(spec, algo, env_id, seed)
-    done = finished(path)
-    if done is not None:
-        return done
     env_kwargs = env_kwargs_for(spec, env_id)
     total = spec.episodes * EPISODE_STEPS * learners(env_id, env_kwargs)
     params: dict[str, Any] = {"n_timesteps": total}
@@ -332,7 +329,7 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> Worked:
         if not study.get_trials(deepcopy=False, states=(states.RUNNING,)):
             break
         time.sleep(poll)  # others are running: wait, in case one dies and its run comes back
-    return Worked(trained, found, failed)  # --max-runs reached: stop between runs, never inside one
+    return Worked(trained, found, failed)  # the queue is done, or --max-runs reached (between runs, never inside one)
 
 
 # The grid's finished runs, per env id and algorithm: (run folder, its results.json), seeds in the grid's order.

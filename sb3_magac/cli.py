@@ -291,7 +291,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     if "transfer" in res:
         print(Path(res["transfer"]).read_text(), end="")
         print(f"transfer: {res['transfer']}, {res['transfer_csv']}")
-    return 1 if res["failed_workers"] or res["worked"].failed else 0
+    return 1 if res["failed_workers"] or worked.failed else 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
