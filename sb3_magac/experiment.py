@@ -46,7 +46,16 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
 from .common.evaluation import ScoreLogCallback, confidence_interval, episode_scores
 from .common.off_policy import AgentLayout, MultiAgentOffPolicyAlgorithm, load_checked
-from .hyperparams import ZooError, algo_class, check_entry, hyperparams_for, merge, split_entry, unread_reward_kwargs
+from .hyperparams import (
+    ZooError,
+    algo_class,
+    check_entry,
+    hyperparams_for,
+    merge,
+    schedules,
+    split_entry,
+    unread_reward_kwargs,
+)
 from .stopping import held
 from .wrappers import make_vec_env
 
@@ -423,7 +432,7 @@ def build(spec: TrainSpec, config: dict[str, Any]) -> tuple[BaseAlgorithm, Any]:
     env = make_vec_env(spec.env_id, n_envs=zoo.get("n_envs", 1), seed=spec.seed, **zoo.get("env_kwargs", {}))
     try:
         if spec.trained_agent is not None:
-            loaded = {k: v for k, v in spec.params.items() if k not in ("policy_kwargs", *zoo)}
+            loaded = schedules(spec.algo, {k: v for k, v in spec.params.items() if k not in ("policy_kwargs", *zoo)})
             model = load_model(spec.algo, spec.trained_agent, env=env, device=spec.device, **loaded)
             replay = replay_buffer_beside(spec.trained_agent)
             if replay.is_file():

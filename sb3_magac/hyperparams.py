@@ -4,6 +4,11 @@
 the algorithm's constructor arguments plus the zoo keys below. Files are read with ``yaml.safe_load``
 only; values from the command line are parsed the same way (``-params gamma:0.95 policy_kwargs:"{hidden_dim:
 64}"``). Every key and value type is checked against the algorithm's signature before anything runs.
+
+A key that takes a schedule (``learning_rate``: SB3's ``float | Schedule``) also takes rl-zoo's string
+``lin_<initial value>``: the value falls linearly from there to 0 over the run, ``value(p) = initial * p`` with
+SB3's ``progress_remaining`` p (1 at the start, 0 at ``n_timesteps``). The entry and the run's config.yml keep
+the string; :func:`split_entry` hands the algorithm SB3's ``LinearSchedule``.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from typing import Any
 import yaml
 from stable_baselines3 import SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.utils import LinearSchedule
 
 from .maac import MAAC
 from .maddpg import MADDPG
@@ -124,6 +130,28 @@ def _accepts(tp: Any, value: Any) -> bool:
         return True
 
 
+SCHEDULE_PREFIX = "lin_"  # rl-zoo's linear schedule: lin_0.001
+
+
+def _takes_schedule(tp: Any) -> bool:
+    """Whether the annotation ``tp`` accepts a callable (SB3's ``Schedule``)."""
+    return tp is not None and tp is not Any and _accepts(tp, abs)
+
+
+def parse_schedule(key: str, value: str, where: str) -> LinearSchedule:
+    """``"lin_0.001"`` -> SB3's ``LinearSchedule(0.001, 0, 1)`` (``0.001 * progress_remaining``); anything else
+    raises ``ZooError`` saying how a schedule is written."""
+    if _is_number(value):
+        raise _yaml_text(key, value, where)
+    text = value.removeprefix(SCHEDULE_PREFIX) if value.startswith(SCHEDULE_PREFIX) else "nan"
+    start = float(text) if _is_number(text) else float("nan")
+    if not 0 < start < float("inf"):
+        raise ZooError(f"{where}: {key}={value!r} is neither a number nor a schedule; write a number (0.001) or "
+                       f"{SCHEDULE_PREFIX}<initial value> (e.g. {key}: {SCHEDULE_PREFIX}0.001, which falls linearly "
+                       f"to 0 by the end of the run)")
+    return LinearSchedule(start, 0.0, 1.0)
+
+
 def check_entry(algo: str, entry: dict[str, Any], where: str) -> dict[str, Any]:
     """Raise ``ZooError`` naming the first unknown key or mistyped value of ``entry``; return it."""
     if not isinstance(entry, dict):
@@ -140,10 +168,30 @@ def check_entry(algo: str, entry: dict[str, Any], where: str) -> dict[str, Any]:
             raise ZooError(f"{where}: {key} must be a positive integer, got {value!r}")
         if key == "policy" and not isinstance(value, str):
             raise ZooError(f"{where}: policy must be a policy name, got {value!r}")
-        if key in params and key in hints and not _accepts(hints[key], value):
+        if key in params and key in hints and isinstance(value, str) and _takes_schedule(hints[key]):
+            parse_schedule(key, value, where)
+        elif key in params and key in hints and not _accepts(hints[key], value):
+            if isinstance(value, str) and _accepts(hints[key], 0.5) and _is_number(value):
+                raise _yaml_text(key, value, where)
+            if isinstance(value, str) and value.startswith(SCHEDULE_PREFIX):
+                raise ZooError(f"{where}: {key} takes a number, not a schedule ({value!r}); only keys that "
+                               f"{algo} types as a Schedule (learning_rate) take {SCHEDULE_PREFIX}<initial value>")
             raise ZooError(f"{where}: {key}={value!r} has the wrong type ({type(value).__name__}); "
                            f"{algo} expects {_type_name(hints[key])} (default {params[key].default!r})")
     return entry
+
+
+def _yaml_text(key: str, value: str, where: str) -> ZooError:
+    return ZooError(f"{where}: {key}={value!r} is a string: YAML reads an exponent without a dot as text; write "
+                    f"{float(value)!r} (or 1.0e-3 for 1e-3)")
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def unread_reward_kwargs(algo: str, config: dict[str, Any]) -> str | None:
@@ -250,11 +298,20 @@ def merge(entry: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
 
 
 def split_entry(algo: str, config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """(zoo keys, constructor kwargs) of a checked entry; ``policy`` is filled with the algorithm's default."""
+    """(zoo keys, constructor kwargs) of a checked entry; ``policy`` is filled with the algorithm's default and
+    ``lin_<v>`` strings become schedules (:func:`schedules`)."""
     _, policy = algo_class(algo)
     zoo = {k: config[k] for k in ZOO_KEYS if k in config}
     zoo.setdefault("policy", policy)
-    return zoo, {k: v for k, v in config.items() if k not in ZOO_KEYS}
+    return zoo, schedules(algo, {k: v for k, v in config.items() if k not in ZOO_KEYS})
+
+
+def schedules(algo: str, kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``kwargs`` with each ``lin_<v>`` string of a key that takes a schedule replaced by SB3's
+    ``LinearSchedule`` (what the algorithm's constructor or ``load`` is given)."""
+    hints = _all_hints(algo_class(algo)[0])
+    return {k: parse_schedule(k, v, "-params") if isinstance(v, str) and _takes_schedule(hints.get(k)) else v
+            for k, v in kwargs.items()}
 
 
 def dump_entry(config: dict[str, Any]) -> str:

@@ -154,6 +154,31 @@ def test_train_continues_from_a_zip(trained: Path) -> None:
         assert ev["timesteps"].tolist() == [4500]
 
 
+def test_a_lin_learning_rate_falls_over_the_whole_run_across_a_resume(tmp_path: Path) -> None:
+    """rl-zoo's ``learning_rate: lin_<v>`` is ``v * progress_remaining``; continuing a checkpoint with the rest of
+    the budget (what ``benchmark`` does after a stop) goes on down the same line instead of starting it again."""
+    from sb3_magac.magac import MAGAC
+
+    common = ["--env", "cover-3", "--eval-freq", "-1", "--final-episodes", "5", "--save-freq", "600", "--no-progress",
+              *FAST, "learning_rate:lin_0.002", "train_freq:1", "gradient_steps:1"]
+    first = cli("train", "-n", "1200", "--seed", "1", *common, cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    run = tmp_path / "logs" / "magac" / "cover-3_1"
+    assert yaml.safe_load((run / "config.yml").read_text())["learning_rate"] == "lin_0.002"  # as written
+
+    def lr(path: Path) -> float:
+        return MAGAC.load(path, device="cpu").policy.actor_optimizer.param_groups[0]["lr"]
+
+    assert MAGAC.load(run / "cover-3.zip", device="cpu").lr_schedule(0.5) == pytest.approx(0.001)
+    assert lr(run / "rl_model_600_steps.zip") == pytest.approx(0.001, rel=0.02)  # half-way: half the rate
+    assert lr(run / "cover-3.zip") < 0.002 * 0.02  # the end: all but 0
+    again = cli("train", "-i", str(run / "rl_model_600_steps.zip"), "-n", "600", "--seed", "1", *common,
+                "--save-freq", "300", cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    # 900 of 1200 agent-steps: a quarter of the rate left (a schedule started again would give half)
+    assert lr(tmp_path / "logs" / "magac" / "cover-3_2" / "rl_model_900_steps.zip") == pytest.approx(0.0005, rel=0.04)
+
+
 def test_evaluate_with_the_wrong_algo_names_the_right_one(trained: Path) -> None:
     for algo in ("masac", "sac"):  # SB3's SAC is checked by the same code as the algorithms here
         res = cli("evaluate", "--algo", algo, "--model", "logs/magac/cover-3_1/cover-3.zip", "--n-episodes", "1",
@@ -262,6 +287,8 @@ def test_magac_dd_entries_are_magacs_plus_the_dual_critic() -> None:
     (["train", "--env", "cover"], "unknown env id 'cover'"),
     (["train", "-params", "gama:0.9"], "unknown key 'gama' for magac; valid keys:"),
     (["train", "-params", "batch_size:lots"], "batch_size='lots' has the wrong type (str)"),
+    (["train", "-params", "learning_rate:lin_fast"], "learning_rate='lin_fast' is neither a number nor a schedule"),
+    (["train", "-params", "learning_rate:1e-3"], "YAML reads an exponent without a dot as text; write 0.001"),
     (["train", "-params", "policy_kwargs:{hiden: 3}"], "unknown policy_kwargs key 'hiden' for GraphPolicy"),
     (["train", "--env-kwargs", "colour:1"], "unknown kwarg(s) ['colour'] for env 'cover-3'"),
     (["train", "-i", "missing.zip"], "-i: model file missing.zip not found"),
