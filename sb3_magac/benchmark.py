@@ -11,7 +11,9 @@ failed and re-queued once its heartbeat is stale, and the next worker resumes it
 back on the queue at once. A run whose ``results.json`` exists is never trained
 again, so a worker killed after finishing does not double-count it, and re-running the command skips
 finished runs. ``--withdraw`` takes queued runs off the queue (``withdraw``). The table keeps one result per
-run key.
+run key. Each run trains its algorithm's zoo entry for the env id, with ``-params`` overrides (the same for
+every run of the grid, checked against each algorithm before anything is queued) and ``--env-kwargs``; the
+queue stores them with the budget, so a worker with other ones is refused.
 
 Runs live in rl-zoo's layout at ``<log_folder>/<algo>/<env>_<seed + 1>/``; ``<log_folder>/benchmark.md`` /
 ``.csv`` hold Table 2 (mean final score over seeds, 95% CI over seeds, each seed scored on ``--eval-episodes``
@@ -34,7 +36,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .experiment import TrainSpec, checkpoints, train_run
-from .hyperparams import algo_class
+from .hyperparams import ZooError, algo_class
 from .stopping import held
 from .tuning import _optuna, default_storage, heartbeat_api, make_study
 
@@ -59,6 +61,7 @@ class BenchmarkSpec:
     study_name: str = "benchmark"
     heartbeat: int = 30  # seconds; a run is re-queued 4 heartbeats after its worker went silent
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    params: dict[str, Any] = field(default_factory=dict)  # -params: overrides of every run's zoo entry
     device: str = "auto"
     transfer: bool = False  # fixed-size observations per family (FIXED_OBS), for the transfer table
     max_runs: int | None = None  # a worker stops after this many runs (None: when the queue is empty)
@@ -127,7 +130,7 @@ def train_one(spec: BenchmarkSpec, algo: str, env_id: str, seed: int) -> dict[st
     path = run_dir(spec, algo, env_id, seed)
     env_kwargs = env_kwargs_for(spec, env_id)
     total = spec.episodes * EPISODE_STEPS * learners(env_id, env_kwargs)
-    params: dict[str, Any] = {"n_timesteps": total}
+    params: dict[str, Any] = {**spec.params, "n_timesteps": total}
     resume = checkpoints(path)
     if resume:
         steps, zip_path = resume[-1]
@@ -135,7 +138,8 @@ def train_one(spec: BenchmarkSpec, algo: str, env_id: str, seed: int) -> dict[st
     from .hyperparams import hyperparams_for
 
     entry, _ = hyperparams_for(algo, env_id)
-    params["buffer_size"] = min(int(entry.get("buffer_size", 1_000_000)), total)  # never fills past the budget
+    buffer = params.get("buffer_size", entry.get("buffer_size", 1_000_000))
+    params["buffer_size"] = min(int(buffer), total)  # never fills past the budget
     path.mkdir(parents=True, exist_ok=True)
     train = TrainSpec(algo=algo, env_id=env_id, log_folder=Path(spec.log_folder), seed=seed, params=params,
                       env_kwargs=env_kwargs, eval_freq=max(1, total // spec.curve_evals),
@@ -210,7 +214,10 @@ def open_queue(spec: BenchmarkSpec) -> tuple[str, Any]:
 
 
 # what a queued run computes besides its key: stored with the queue, so no worker runs a key with others
-RUN_SETTINGS = ("episodes", "eval_episodes", "curve_evals", "curve_episodes", "checkpoints", "env_kwargs", "transfer")
+RUN_SETTINGS = ("episodes", "eval_episodes", "curve_evals", "curve_episodes", "checkpoints", "env_kwargs", "transfer",
+                "params")
+# a setting added after queues were stored: a queue without it was queued with this value
+SETTING_DEFAULTS: dict[str, Any] = {"params": {}}
 
 
 def run_settings(spec: BenchmarkSpec) -> dict[str, Any]:
@@ -228,11 +235,12 @@ def check_run_settings(study: Any, spec: BenchmarkSpec) -> None:
     if queued is None:
         study.set_user_attr("run_settings", mine)
         return
+    queued = {**SETTING_DEFAULTS, **queued}
     diff = [f"{k}: queued {queued.get(k)!r}, here {mine[k]!r}" for k in mine if queued.get(k) != mine[k]]
     if diff:
         raise ValueError(f"study {spec.study_name!r} at {queue_url(spec)} was queued with other run settings "
                          f"({'; '.join(diff)}): give this command the queue's flags (--budget, --env-kwargs, "
-                         "--eval-episodes, --curve-evals, --curve-episodes, --checkpoints, --transfer), or "
+                         "--eval-episodes, --curve-evals, --curve-episodes, --checkpoints, --transfer, -params), or "
                          "queue a new grid under another --study-name or -f")
 
 
@@ -477,6 +485,20 @@ def write_transfer(spec: BenchmarkSpec) -> tuple[Path, Path]:
     return md, csv_path
 
 
+def check_params(spec: BenchmarkSpec) -> None:
+    """Raise ``ZooError`` before anything is queued when ``-params`` does not fit every (algo, env id) of the
+    grid (an unknown key or a mistyped value for one of them), or sets what the benchmark sets itself."""
+    if own := sorted(set(spec.params) & {"n_timesteps"}):
+        raise ZooError(f"-params {own[0]}: the benchmark sets the budget itself; use --budget (episodes)")
+    if not spec.params:
+        return
+    from .experiment import resolve_config
+
+    for algo in spec.algos:
+        for env_id in spec.envs:
+            resolve_config(algo, env_id, spec.params, env_kwargs_for(spec, env_id))
+
+
 def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
               worker_argv: list[str] | None = None, report_only: bool = False) -> dict[str, Any]:
     """Queue the grid (unless ``worker_only``), work on it with ``workers`` processes, write the tables
@@ -485,6 +507,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     table (a table of the new grid would replace the one of a wider grid in the same folder)."""
     for algo in spec.algos:
         algo_class(algo)
+    check_params(spec)
     if report_only:
         if not (found := results(spec)):  # a typo'd folder or grid would otherwise replace a table with an empty one
             raise ValueError(

@@ -258,7 +258,8 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
                          curve_evals=args.curve_evals, curve_episodes=args.curve_episodes,
                          checkpoints=args.checkpoints, storage=args.storage, study_name=args.study_name,
                          heartbeat=args.heartbeat, max_runs=args.max_runs,
-                         env_kwargs=parse_overrides(args.env_kwargs, "--env-kwargs"), device=args.device)
+                         env_kwargs=parse_overrides(args.env_kwargs, "--env-kwargs"),
+                         params=parse_overrides(args.hyperparams, "-params"), device=args.device)
     if args.transfer:
         spec = transfer_spec(spec, args.envs)
     if args.withdraw:
@@ -433,6 +434,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="MAGAC on cover/formation-{3,5,10} with fixed-size observations; the N=3 models "
                             "run untouched at every N (logs in <log_folder>/transfer)")
     bench.add_argument("--env-kwargs", nargs="+", metavar="KEY:VALUE")
+    bench.add_argument("-params", "--hyperparams", nargs="+", metavar="KEY:VALUE",
+                       help="overrides of every run's zoo entry (e.g. learning_rate:lin_0.001); part of the "
+                            "queue's run settings")
     bench.add_argument("--device", default="auto")
     bench.add_argument("--threads", type=int, default=1)
     bench.set_defaults(func=cmd_benchmark)

@@ -13,6 +13,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 
 from sb3_magac.experiment import checkpoint_wall_time
@@ -130,6 +131,35 @@ def test_a_worker_with_other_run_settings_than_the_queue_is_refused(tmp_path: Pa
         assert "another --study-name" in out.stderr
     assert sorted(t.state.name for t in _trials(tmp_path)) == ["WAITING"] * 4  # nothing taken, nothing run
     assert not list((tmp_path / "bm").glob("*/cover-3_*"))
+
+
+def test_params_override_every_run_and_belong_to_the_queues_run_settings(tmp_path: Path) -> None:
+    """``-params`` is checked against every algorithm of the grid before anything is queued, reaches each run's
+    config.yml, and a queue made with other overrides refuses the command."""
+    bad = bench(tmp_path, "--algos", "magac", "sac", "--budget", "12", "-params", "dual_critic:true")
+    assert bad.returncode == 2 and "unknown key 'dual_critic' for sac" in bad.stderr, bad.stderr  # MAGAC's, not SAC's
+    own = bench(tmp_path, "--algos", "magac", "--budget", "12", "-params", "n_timesteps:900")
+    assert own.returncode == 2 and "use --budget" in own.stderr, own.stderr
+    assert not (tmp_path / "bm").exists()  # nothing queued, no folder
+    ok = bench(tmp_path, "--algos", "magac", "--seeds", "0", "--budget", "12", "-params", "gamma:0.9",
+               "learning_rate:lin_0.002")
+    assert ok.returncode == 0, ok.stderr
+    config = yaml.safe_load((tmp_path / "bm" / "magac" / "cover-3_1" / "config.yml").read_text())
+    assert (config["gamma"], config["learning_rate"], config["n_timesteps"]) == (0.9, "lin_0.002", 12 * 25 * 3)
+    plain = bench(tmp_path, "--algos", "magac", "--seeds", "0", "--budget", "12")
+    assert plain.returncode == 2, plain.stderr
+    assert "params: queued {'gamma': 0.9, 'learning_rate': 'lin_0.002'}, here {}" in plain.stderr
+
+
+def test_a_queue_stored_before_params_existed_is_one_without_params(tmp_path: Path) -> None:
+    from sb3_magac.benchmark import BenchmarkSpec, check_run_settings, open_queue, run_settings
+
+    spec = BenchmarkSpec(algos=["magac"], envs=["cover-3"], seeds=[0], log_folder=tmp_path)
+    _, study = open_queue(spec)
+    study.set_user_attr("run_settings", {k: v for k, v in run_settings(spec).items() if k != "params"})
+    check_run_settings(study, spec)  # the folders benchmarked before -params go on as they were
+    with pytest.raises(ValueError, match=r"params: queued \{\}, here \{'gamma': 0.9\}"):
+        check_run_settings(study, BenchmarkSpec(**{**vars(spec), "params": {"gamma": 0.9}}))
 
 
 def test_withdraw_also_takes_the_run_of_a_dead_worker(tmp_path: Path) -> None:
