@@ -90,6 +90,8 @@ cover-3: &cover3
 #   docs/benchmark/c10-paper-dr, session 40): -505.66, -503.70 = -504.68 +- 12.44 (seeds 0, 1; 3102-3241 s a
 #   run), no better than at 1000 episodes; SAC -505.78 +- 11.90 (3 seeds), +1.10 (p = 0.74): a tie. Seed 2
 #   (session 41): -494.53, so -501.30 +- 14.76 (3 seeds); SAC -507.78 +- 8.89 (4), +6.48 (p = 0.21): a tie.
+#   Seeds 3 and 4 (session 42): -503.58, -504.11, so -502.32 +- 5.50 (5 seeds); SAC -506.68 +- 6.75 (5),
+#   +4.36 (p = 0.20): a tie over 5 seeds each.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
