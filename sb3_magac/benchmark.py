@@ -488,8 +488,8 @@ def write_transfer(spec: BenchmarkSpec) -> tuple[Path, Path]:
 def check_params(spec: BenchmarkSpec) -> None:
     """Raise ``ZooError`` before anything is queued when ``-params`` does not fit every (algo, env id) of the
     grid (an unknown key or a mistyped value for one of them), or sets what the benchmark sets itself."""
-    if own := sorted(set(spec.params) & {"n_timesteps"}):
-        raise ZooError(f"-params {own[0]}: the benchmark sets the budget itself; use --budget (episodes)")
+    if "n_timesteps" in spec.params:
+        raise ZooError("-params n_timesteps: the benchmark sets the budget itself; use --budget (episodes)")
     if not spec.params:
         return
     from .experiment import resolve_config
