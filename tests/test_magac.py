@@ -165,6 +165,17 @@ def test_env_without_layout_is_refused(maker: str) -> None:
         MAGAC("GraphPolicy", env)
 
 
+@pytest.mark.parametrize("algo", [MAGAC, MASAC])
+def test_a_scenario_id_makes_the_env_as_sb3_does_with_a_gym_id(algo: type) -> None:
+    model = algo("GraphPolicy" if algo is MAGAC else "MlpPolicy", "cover-3", seed=0, learning_starts=10,
+                 policy_kwargs=dict(SMALL))
+    assert model.env.num_envs == 3 and model.num_agents == 3  # one copy, as SB3 makes one Gym env
+    model.learn(30)
+    assert model.num_timesteps == 30 and model.replay_buffer.size() > 0
+    with pytest.raises(ValueError, match="unknown env id 'cover3'.*cover-N"):
+        algo("GraphPolicy" if algo is MAGAC else "MlpPolicy", "cover3")
+
+
 @pytest.mark.parametrize(("dual", "decay", "local_batch"), [(True, 0.999, "joint"), (False, 0.999, "joint"),
                                                            (True, 1.0, "joint"), (True, 0.999, "per_agent"),
                                                            (True, 1.0, "per_agent")])

@@ -15,7 +15,7 @@ import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 from gymnasium import spaces
@@ -29,7 +29,8 @@ from .buffers import MultiAgentReplayBuffer
 SelfMultiAgentAlgorithm = TypeVar("SelfMultiAgentAlgorithm", bound="MultiAgentOffPolicyAlgorithm")
 T = TypeVar("T")
 
-HOW_TO_WRAP = ("wrap it with sb3_magac.wrappers.make_vec_env('cover-3') (an mpe2 scenario) or "
+HOW_TO_WRAP = ("pass a scenario id ('cover-3'), or wrap it with sb3_magac.wrappers.make_vec_env('cover-3') "
+               "(an mpe2 scenario) or "
                "sb3_magac.wrappers.MultiAgentVecEnv(lambda: my_parallel_env(), n_envs) (any PettingZoo "
                "ParallelEnv)")
 
@@ -65,6 +66,16 @@ class AgentLayout:
         return layout
 
 
+def make_env_from_id(env_id: str, verbose: int = 0) -> VecEnv:
+    """What SB3's ``maybe_make_env`` does with a Gym id, for a scenario id: ``MAGAC("GraphPolicy", "cover-3")``
+    trains on one copy (N slots) of ``make_vec_env("cover-3")``; an unknown id gets the list of known ones."""
+    from ..wrappers import make_vec_env
+
+    if verbose >= 1:
+        print(f"Creating environment from the given name {env_id!r}: make_vec_env({env_id!r}, n_envs=1)")
+    return make_vec_env(env_id, n_envs=1)
+
+
 class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
     """The base of every algorithm here: ``OffPolicyAlgorithm`` plus the agent layout and a joint buffer.
 
@@ -73,15 +84,21 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
     """
 
     layout: AgentLayout
+    #: the policy's networks are sized for the env's N (it gets ``n_agents``), so a model cannot move to another N
+    sized_for_n: ClassVar[bool] = False
 
     def __init__(self, policy: Any, env: GymEnv | str | None, learning_rate: Any,
                  policy_kwargs: dict[str, Any] | None = None, _init_setup_model: bool = True,
                  **kwargs: Any) -> None:
         self.algo_class = type(self).__name__  # saved in the zip's data, so load() can name a mismatch
         policy_kwargs = dict(policy_kwargs or {})
+        if isinstance(env, str):  # SB3's maybe_make_env: an id makes one env copy
+            env = make_env_from_id(env, int(kwargs.get("verbose", 0)))
         if env is not None:
             self.layout = AgentLayout.of(env)
             policy_kwargs.setdefault("class_obs_dims", list(self.layout.class_obs_dims))
+            if self.sized_for_n:
+                policy_kwargs.setdefault("n_agents", self.layout.num_agents)
         super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, support_multi_env=True,
                          monitor_wrapper=False, supported_action_spaces=(spaces.Box,),
                          replay_buffer_class=MultiAgentReplayBuffer, **kwargs)

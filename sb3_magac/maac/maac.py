@@ -44,7 +44,7 @@ class MAAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MAACPolicy": MAACPolicy, "MlpPolicy": MAACPolicy}
     policy: MAACPolicy
 
-    def __init__(self, policy: str | type[MAACPolicy], env: GymEnv | None, learning_rate: float | Schedule = 1e-3,
+    def __init__(self, policy: str | type[MAACPolicy], env: GymEnv | str | None, learning_rate: float | Schedule = 1e-3,
                  buffer_size: int = 1_000_000, learning_starts: int = 1000, batch_size: int = 128,
                  tau: float = 0.005, gamma: float = 0.99, train_freq: int | tuple[int, str] = 1,
                  gradient_steps: int = 1, ent_coef: str | float = 0.02, target_entropy: str | float = "auto",

@@ -43,8 +43,9 @@ class MADDPG(MultiAgentOffPolicyAlgorithm):
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MADDPGPolicy": MADDPGPolicy, "MlpPolicy": MADDPGPolicy}
     policy: MADDPGPolicy
+    sized_for_n = True
 
-    def __init__(self, policy: str | type[MADDPGPolicy], env: GymEnv | None,
+    def __init__(self, policy: str | type[MADDPGPolicy], env: GymEnv | str | None,
                  learning_rate: float | Schedule = 1e-3, buffer_size: int = 1_000_000, learning_starts: int = 1000,
                  batch_size: int = 128, tau: float = 0.01, gamma: float = 0.99, train_freq: int | tuple[int, str] = 1,
                  gradient_steps: int = 1, action_noise_std: float = 0.1, share_parameters: bool = False,
@@ -61,8 +62,6 @@ class MADDPG(MultiAgentOffPolicyAlgorithm):
             policy_kwargs["share_parameters"] = True
         policy_kwargs.setdefault("share_parameters", False)
         self.share_parameters = bool(policy_kwargs["share_parameters"])
-        if env is not None:
-            policy_kwargs.setdefault("n_agents", AgentLayout.of(env).num_agents)
         self.action_noise_std, self.max_grad_norm, self.global_reward = action_noise_std, max_grad_norm, global_reward
         super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, buffer_size=buffer_size,
                          learning_starts=learning_starts, batch_size=batch_size, tau=tau, gamma=gamma,

@@ -26,6 +26,8 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
     decays by ``decay`` per gradient step (eq. 12). With ``dual_critic=False`` (plain MAGAC) only the global
     critic is trained and used (``w1 = 1, w2 = 0``).
 
+    :param env: a multi-agent VecEnv (``sb3_magac.wrappers.make_vec_env``), or a scenario id such as
+        ``"cover-3"``, which makes one copy of it (SB3 makes one Gym env from an id).
     :param ent_coef: the temperature alpha (the paper: 0.02), or ``"auto"`` / ``"auto_0.1"`` to learn it
         towards ``target_entropy`` (``"auto"``: minus the action size).
     :param dual_critic: MAGAC-DD: also train the local critic on individual rewards and mix it in.
@@ -55,8 +57,9 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"GraphPolicy": GraphPolicy}
     policy: GraphPolicy
 
-    def __init__(self, policy: str | type[GraphPolicy], env: GymEnv | None, learning_rate: float | Schedule = 1e-3,
-                 buffer_size: int = 1_000_000, learning_starts: int = 1000, batch_size: int = 128,
+    def __init__(self, policy: str | type[GraphPolicy], env: GymEnv | str | None,
+                 learning_rate: float | Schedule = 1e-3, buffer_size: int = 1_000_000, learning_starts: int = 1000,
+                 batch_size: int = 128,
                  tau: float = 0.005, gamma: float = 0.99, train_freq: int | tuple[int, str] = 1,
                  gradient_steps: int = 1, ent_coef: str | float = 0.02, target_entropy: str | float = "auto",
                  dual_critic: bool = False, decay: float = 0.999, global_reward: str = "team",

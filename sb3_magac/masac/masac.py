@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import ClassVar
 
-import torch as th
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv
 
-from ..common.off_policy import AgentLayout
 from ..magac.magac import MAGAC
 from .policies import MASACPolicy
 
@@ -21,10 +18,4 @@ class MASAC(MAGAC):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MASACPolicy, "MASACPolicy": MASACPolicy}
-
-    def __init__(self, policy: str | type[MASACPolicy], env: GymEnv | None, policy_kwargs: dict[str, Any] | None = None,
-                 device: th.device | str = "auto", **kwargs: Any) -> None:
-        policy_kwargs = dict(policy_kwargs or {})
-        if env is not None:
-            policy_kwargs.setdefault("n_agents", AgentLayout.of(env).num_agents)
-        super().__init__(policy, env, policy_kwargs=policy_kwargs, device=device, **kwargs)
+    sized_for_n = True
