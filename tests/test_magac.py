@@ -6,6 +6,7 @@ import copy
 import importlib
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -166,12 +167,15 @@ def test_env_without_layout_is_refused(maker: str) -> None:
 
 
 @pytest.mark.parametrize("algo", [MAGAC, MASAC])
-def test_a_scenario_id_makes_the_env_as_sb3_does_with_a_gym_id(algo: type) -> None:
+def test_a_scenario_id_makes_the_env_as_sb3_does_with_a_gym_id(algo: type, tmp_path: Path) -> None:
     model = algo("GraphPolicy" if algo is MAGAC else "MlpPolicy", "cover-3", seed=0, learning_starts=10,
                  policy_kwargs=dict(SMALL))
     assert model.env.num_envs == 3 and model.num_agents == 3  # one copy, as SB3 makes one Gym env
     model.learn(30)
     assert model.num_timesteps == 30 and model.replay_buffer.size() > 0
+    model.save(tmp_path / "m.zip")
+    loaded = algo.load(tmp_path / "m.zip", env="cover-3")
+    assert loaded.env.num_envs == 3 and loaded.num_timesteps == 30
     with pytest.raises(ValueError, match="unknown env id 'cover3'.*cover-N"):
         algo("GraphPolicy" if algo is MAGAC else "MlpPolicy", "cover3")
 

@@ -107,10 +107,13 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
 
     @classmethod
     def load(cls: type[SelfMultiAgentAlgorithm], path: str | os.PathLike[str] | io.BufferedIOBase,
-             env: GymEnv | None = None, device: Any = "auto", custom_objects: dict[str, Any] | None = None,
+             env: GymEnv | str | None = None, device: Any = "auto", custom_objects: dict[str, Any] | None = None,
              print_system_info: bool = False, force_reset: bool = True, **kwargs: Any) -> SelfMultiAgentAlgorithm:
         """SB3's ``load``, with one-line errors that name the problem: a missing file, a file that is not a
-        complete model zip (corrupt, truncated, another format), or a zip saved by another algorithm."""
+        complete model zip (corrupt, truncated, another format), or a zip saved by another algorithm.
+        ``env`` may be a scenario id (one copy of it, as in ``__init__``): ``MAGAC.load(path, env="cover-10")``."""
+        if isinstance(env, str):
+            env = make_env_from_id(env)
         return load_checked(super().load, cls.__name__, path, env=env, device=device, custom_objects=custom_objects,
                             print_system_info=print_system_info, force_reset=force_reset, **kwargs)
 
