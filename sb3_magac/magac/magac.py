@@ -59,8 +59,8 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
 
     def __init__(self, policy: str | type[GraphPolicy], env: GymEnv | str | None,
                  learning_rate: float | Schedule = 1e-3, buffer_size: int = 1_000_000, learning_starts: int = 1000,
-                 batch_size: int = 128,
-                 tau: float = 0.005, gamma: float = 0.99, train_freq: int | tuple[int, str] = 1,
+                 batch_size: int = 128, tau: float = 0.005, gamma: float = 0.99,
+                 train_freq: int | tuple[int, str] = 1,
                  gradient_steps: int = 1, ent_coef: str | float = 0.02, target_entropy: str | float = "auto",
                  dual_critic: bool = False, decay: float = 0.999, global_reward: str = "team",
                  detach_others: bool = False, local_batch: str = "joint",
