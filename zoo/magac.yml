@@ -91,7 +91,9 @@ cover-3: &cover3
 #   run), no better than at 1000 episodes; SAC -505.78 +- 11.90 (3 seeds), +1.10 (p = 0.74): a tie. Seed 2
 #   (session 41): -494.53, so -501.30 +- 14.76 (3 seeds); SAC -507.78 +- 8.89 (4), +6.48 (p = 0.21): a tie.
 #   Seeds 3 and 4 (session 42): -503.58, -504.11, so -502.32 +- 5.50 (5 seeds); SAC -506.68 +- 6.75 (5),
-#   +4.36 (p = 0.20): a tie over 5 seeds each.
+#   +4.36 (p = 0.20): a tie over 5 seeds each. With -params learning_rate:lin_0.001 for both (session 43,
+#   docs/benchmark/c10-lin): -494.74 +- 19.06 vs SAC -502.27 +- 7.52 (4 seeds each), +7.53 (p = 0.31): a tie;
+#   the schedule lifts both alike, so the entry keeps its constant rate.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
