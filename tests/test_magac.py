@@ -176,6 +176,8 @@ def test_a_scenario_id_makes_the_env_as_sb3_does_with_a_gym_id(algo: type, tmp_p
     model.save(tmp_path / "m.zip")
     loaded = algo.load(tmp_path / "m.zip", env="cover-3")
     assert loaded.env.num_envs == 3 and loaded.num_timesteps == 30
+    with pytest.raises(ValueError, match=r"\(18,\).*\(60,\).*num_agent_neighbors"):  # full observations at N = 10
+        algo.load(tmp_path / "m.zip", env="cover-10")
     with pytest.raises(ValueError, match="unknown env id 'cover3'.*cover-N"):
         algo("GraphPolicy" if algo is MAGAC else "MlpPolicy", "cover3")
 

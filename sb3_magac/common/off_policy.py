@@ -111,7 +111,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
              print_system_info: bool = False, force_reset: bool = True, **kwargs: Any) -> SelfMultiAgentAlgorithm:
         """SB3's ``load``, with one-line errors that name the problem: a missing file, a file that is not a
         complete model zip (corrupt, truncated, another format), or a zip saved by another algorithm.
-        ``env`` may be a scenario id (one copy of it, as in ``__init__``): ``MAGAC.load(path, env="cover-10")``."""
+        ``env`` may be a scenario id (one copy of it, as in ``__init__``): ``MAGAC.load(path, env="cover-3")``."""
         if isinstance(env, str):
             env = make_env_from_id(env)
         return load_checked(super().load, cls.__name__, path, env=env, device=device, custom_objects=custom_objects,
@@ -178,6 +178,12 @@ def load_checked(load: Callable[..., T], algo: str, path: str | os.PathLike[str]
     except (zipfile.BadZipFile, EOFError, AssertionError, KeyError, RuntimeError) as err:
         raise ValueError(f"cannot load {path} as a {algo} model ({type(err).__name__}: {err}); is it corrupt, or "
                          "saved by another algorithm (--algo)? Load another file or train again") from None
+    except ValueError as err:  # SB3's check_for_correct_spaces: the env given to load() does not fit the model
+        if "spaces do not match" not in str(err):
+            raise
+        raise ValueError(f"{err}: the env given to load() is not the one the model was trained on; make it with "
+                         "the training env's kwargs (e.g. num_agent_neighbors / num_landmark_neighbors, which fix "
+                         "the observation size for another N), or load without env") from None
 
 
 def check_model_zip(path: Path, algo: str) -> Path:
