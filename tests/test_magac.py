@@ -168,8 +168,8 @@ def test_env_without_layout_is_refused(maker: str) -> None:
 
 @pytest.mark.parametrize("algo", [MAGAC, MASAC])
 def test_a_scenario_id_makes_the_env_as_sb3_does_with_a_gym_id(algo: type, tmp_path: Path) -> None:
-    model = algo("GraphPolicy" if algo is MAGAC else "MlpPolicy", "cover-3", seed=0, learning_starts=10,
-                 policy_kwargs=dict(SMALL))
+    policy = "GraphPolicy" if algo is MAGAC else "MlpPolicy"
+    model = algo(policy, "cover-3", seed=0, learning_starts=10, policy_kwargs=dict(SMALL))
     assert model.env.num_envs == 3 and model.num_agents == 3  # one copy, as SB3 makes one Gym env
     model.learn(30)
     assert model.num_timesteps == 30 and model.replay_buffer.size() > 0
@@ -179,7 +179,7 @@ def test_a_scenario_id_makes_the_env_as_sb3_does_with_a_gym_id(algo: type, tmp_p
     with pytest.raises(ValueError, match=r"\(18,\).*\(60,\).*num_agent_neighbors"):  # full observations at N = 10
         algo.load(tmp_path / "m.zip", env="cover-10")
     with pytest.raises(ValueError, match="unknown env id 'cover3'.*cover-N"):
-        algo("GraphPolicy" if algo is MAGAC else "MlpPolicy", "cover3")
+        algo(policy, "cover3")
 
 
 @pytest.mark.parametrize(("dual", "decay", "local_batch"), [(True, 0.999, "joint"), (False, 0.999, "joint"),

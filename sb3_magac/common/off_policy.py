@@ -66,14 +66,16 @@ class AgentLayout:
         return layout
 
 
-def make_env_from_id(env_id: str, verbose: int = 0) -> VecEnv:
-    """What SB3's ``maybe_make_env`` does with a Gym id, for a scenario id: ``MAGAC("GraphPolicy", "cover-3")``
-    trains on one copy (N slots) of ``make_vec_env("cover-3")``; an unknown id gets the list of known ones."""
+def maybe_make_env(env: Any, verbose: int = 0) -> Any:
+    """SB3's ``maybe_make_env`` for scenario ids: a string such as ``"cover-3"`` becomes one copy (N slots) of
+    ``make_vec_env("cover-3")`` (an unknown id gets the list of known ones); anything else is returned as is."""
+    if not isinstance(env, str):
+        return env
     from ..wrappers import make_vec_env
 
     if verbose >= 1:
-        print(f"Creating environment from the given name {env_id!r}: make_vec_env({env_id!r}, n_envs=1)")
-    return make_vec_env(env_id, n_envs=1)
+        print(f"Creating environment from the given name {env!r}: make_vec_env({env!r}, n_envs=1)")
+    return make_vec_env(env, n_envs=1)
 
 
 class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
@@ -84,7 +86,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
     """
 
     layout: AgentLayout
-    #: the policy's networks are sized for the env's N (it gets ``n_agents``), so a model cannot move to another N
+    #: the policy's networks are sized for the env's N: ``__init__`` passes it ``n_agents``
     sized_for_n: ClassVar[bool] = False
 
     def __init__(self, policy: Any, env: GymEnv | str | None, learning_rate: Any,
@@ -92,8 +94,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
                  **kwargs: Any) -> None:
         self.algo_class = type(self).__name__  # saved in the zip's data, so load() can name a mismatch
         policy_kwargs = dict(policy_kwargs or {})
-        if isinstance(env, str):  # SB3's maybe_make_env: an id makes one env copy
-            env = make_env_from_id(env, int(kwargs.get("verbose", 0)))
+        env = maybe_make_env(env, int(kwargs.get("verbose", 0)))
         if env is not None:
             self.layout = AgentLayout.of(env)
             policy_kwargs.setdefault("class_obs_dims", list(self.layout.class_obs_dims))
@@ -112,10 +113,9 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         """SB3's ``load``, with one-line errors that name the problem: a missing file, a file that is not a
         complete model zip (corrupt, truncated, another format), or a zip saved by another algorithm.
         ``env`` may be a scenario id (one copy of it, as in ``__init__``): ``MAGAC.load(path, env="cover-3")``."""
-        if isinstance(env, str):
-            env = make_env_from_id(env)
-        return load_checked(super().load, cls.__name__, path, env=env, device=device, custom_objects=custom_objects,
-                            print_system_info=print_system_info, force_reset=force_reset, **kwargs)
+        return load_checked(super().load, cls.__name__, path, env=maybe_make_env(env), device=device,
+                            custom_objects=custom_objects, print_system_info=print_system_info,
+                            force_reset=force_reset, **kwargs)
 
     @property
     def num_agents(self) -> int:
