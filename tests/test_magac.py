@@ -17,7 +17,7 @@ from sb3_magac import MAGAC, MASAC
 from sb3_magac.common.graph import AttentionAggregation, aggregate_edges, aggregate_others
 from sb3_magac.magac.policies import GlobalCritic
 from sb3_magac.masac.policies import ConcatCritic
-from sb3_magac.wrappers import make_vec_env, mpe2_module
+from sb3_magac.wrappers import MultiAgentVecEnv, make_vec_env, mpe2_module
 
 SMALL = {"hidden_dim": 32, "net_arch": [32, 32]}
 PO = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}  # fixed-size observations for any N
@@ -150,20 +150,41 @@ def test_set_env_refuses_other_observation_sizes() -> None:
         model.set_env(make_vec_env("cover-4"))
 
 
-@pytest.mark.parametrize("maker", ["gym", "parallel", "supersuit"])
+@pytest.mark.parametrize("maker", ["gym", "aec", "supersuit"])
 def test_env_without_layout_is_refused(maker: str) -> None:
     import gymnasium as gym
 
+    spread = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}")
     if maker == "gym":
         env = gym.make("Pendulum-v1")
+    elif maker == "aec":
+        env = spread.env(continuous_actions=True)
     else:
-        env = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}").parallel_env(continuous_actions=True)
-    if maker == "supersuit":
         import supersuit as ss
 
-        env = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(env), 1, base_class="stable_baselines3")
-    with pytest.raises(TypeError, match="make_vec_env"):
+        env = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(spread.parallel_env(continuous_actions=True)),
+                                    1, base_class="stable_baselines3")
+    with pytest.raises(TypeError, match="aec_to_parallel" if maker == "aec" else "make_vec_env"):
         MAGAC("GraphPolicy", env)
+
+
+def test_a_parallel_env_is_wrapped_as_sb3_wraps_a_gym_env(tmp_path: Path) -> None:
+    """SB3 wraps a bare ``gym.Env`` in a ``DummyVecEnv``; a bare PettingZoo ``ParallelEnv`` becomes one copy of
+    ``MultiAgentVecEnv``, in ``__init__``, ``set_env`` and ``load``. Discrete actions are refused with the fix."""
+    spread = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}")
+    model = MAGAC("GraphPolicy", spread.parallel_env(N=3, continuous_actions=True), seed=0, learning_starts=10,
+                  policy_kwargs=dict(SMALL))
+    assert isinstance(model.env, MultiAgentVecEnv) and model.env.num_envs == 3 and model.num_agents == 3
+    model.learn(30)
+    assert model.num_timesteps == 30 and model.replay_buffer.size() > 0
+    model.set_env(spread.parallel_env(N=3, continuous_actions=True))
+    model.learn(30, reset_num_timesteps=False)
+    assert model.num_timesteps == 60
+    model.save(tmp_path / "m.zip")
+    loaded = MAGAC.load(tmp_path / "m.zip", env=spread.parallel_env(N=3, continuous_actions=True))
+    assert isinstance(loaded.env, MultiAgentVecEnv) and loaded.env.num_envs == 3
+    with pytest.raises(TypeError, match=r"MAGAC needs continuous \(Box\) actions.*Discrete.*continuous_actions=True"):
+        MAGAC("GraphPolicy", spread.parallel_env(N=3))
 
 
 @pytest.mark.parametrize("algo", [MAGAC, MASAC])

@@ -19,6 +19,7 @@ from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 from gymnasium import spaces
+from pettingzoo.utils.env import ParallelEnv
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.common.utils import check_for_correct_spaces
@@ -29,10 +30,9 @@ from .buffers import MultiAgentReplayBuffer
 SelfMultiAgentAlgorithm = TypeVar("SelfMultiAgentAlgorithm", bound="MultiAgentOffPolicyAlgorithm")
 T = TypeVar("T")
 
-HOW_TO_WRAP = ("pass a scenario id ('cover-3'), or wrap it with sb3_magac.wrappers.make_vec_env('cover-3') "
-               "(an mpe2 scenario) or "
-               "sb3_magac.wrappers.MultiAgentVecEnv(lambda: my_parallel_env(), n_envs) (any PettingZoo "
-               "ParallelEnv)")
+HOW_TO_WRAP = ("pass a scenario id ('cover-3') or a PettingZoo ParallelEnv as it is (one copy), or make more "
+               "copies with sb3_magac.wrappers.make_vec_env('cover-3', n_envs) (an mpe2 scenario) or "
+               "sb3_magac.wrappers.MultiAgentVecEnv(lambda: my_parallel_env(), n_envs) (any ParallelEnv)")
 
 
 @dataclass(frozen=True)
@@ -51,8 +51,9 @@ class AgentLayout:
             raise TypeError("no environment given")
         if not isinstance(env, VecEnv):
             kind = type(env).__name__
-            if hasattr(env, "possible_agents"):
-                raise TypeError(f"got a raw PettingZoo env ({kind}); {HOW_TO_WRAP}")
+            if hasattr(env, "possible_agents"):  # a ParallelEnv is wrapped before this: an AEC env
+                raise TypeError(f"got a PettingZoo AEC env ({kind}); convert it with "
+                                f"pettingzoo.utils.conversions.aec_to_parallel, or {HOW_TO_WRAP}")
             raise TypeError(f"got {kind}, not a multi-agent VecEnv; {HOW_TO_WRAP}")
         missing = [a for a in ("num_agents", "agent_names", "agent_classes", "class_obs_dims")
                    if not hasattr(env, a)]
@@ -67,15 +68,32 @@ class AgentLayout:
 
 
 def maybe_make_env(env: Any, verbose: int = 0) -> Any:
-    """SB3's ``maybe_make_env`` for scenario ids: a string such as ``"cover-3"`` becomes one copy (N slots) of
-    ``make_vec_env("cover-3")`` (an unknown id gets the list of known ones); anything else is returned as is."""
-    if not isinstance(env, str):
-        return env
-    from ..wrappers import make_vec_env
+    """SB3's ``maybe_make_env`` (and its wrapping of a bare ``gym.Env``) for multi-agent envs: a scenario
+    id such as ``"cover-3"`` becomes one copy (N slots) of ``make_vec_env("cover-3")`` (an unknown id gets
+    the list of known ones), a PettingZoo ``ParallelEnv`` becomes ``MultiAgentVecEnv`` of that one env;
+    anything else is returned as is, for ``AgentLayout.of`` to accept or refuse with the fix."""
+    if isinstance(env, str):
+        from ..wrappers import make_vec_env
 
-    if verbose >= 1:
-        print(f"Creating environment from the given name {env!r}: make_vec_env({env!r}, n_envs=1)")
-    return make_vec_env(env, n_envs=1)
+        if verbose >= 1:
+            print(f"Creating environment from the given name {env!r}: make_vec_env({env!r}, n_envs=1)")
+        return make_vec_env(env, n_envs=1)
+    if isinstance(env, ParallelEnv):
+        from ..wrappers import MultiAgentVecEnv
+
+        if verbose >= 1:
+            print(f"Wrapping the {type(env).__name__} in a MultiAgentVecEnv (one copy)")
+        return MultiAgentVecEnv(lambda: env, n_envs=1)
+    return env
+
+
+def check_box_actions(env: Any, algo: str) -> None:
+    """Every algorithm here acts in a continuous ``Box``: anything else is a ``TypeError`` with the fix
+    (SB3's own check is a bare assertion)."""
+    space = getattr(env, "action_space", None)
+    if space is not None and not isinstance(space, spaces.Box):
+        raise TypeError(f"{algo} needs continuous (Box) actions, the env has {space}; build an mpe2 env with "
+                        "continuous_actions=True (sb3_magac.wrappers.make_vec_env does)")
 
 
 class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
@@ -97,6 +115,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         env = maybe_make_env(env, int(kwargs.get("verbose", 0)))
         if env is not None:
             self.layout = AgentLayout.of(env)
+            check_box_actions(env, self.algo_class)
             policy_kwargs.setdefault("class_obs_dims", list(self.layout.class_obs_dims))
             if self.sized_for_n:
                 policy_kwargs.setdefault("n_agents", self.layout.num_agents)
@@ -137,11 +156,13 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         super()._setup_model()
         self.policy.set_agent_layout(self.layout.agent_classes)
 
-    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
-        """Accept an env with another N when its class observation sizes match the model's.
+    def set_env(self, env: GymEnv | str, force_reset: bool = True) -> None:
+        """Accept an env with another N when its class observation sizes match the model's (a scenario id
+        or a PettingZoo ``ParallelEnv`` is made or wrapped as in ``__init__``).
 
         The replay buffer is rebuilt (empty) when its shape no longer fits, with a warning.
         """
+        env = maybe_make_env(env, self.verbose)
         layout = AgentLayout.of(env)
         self._check_layout(layout)
         env = self._wrap_env(env, self.verbose)
