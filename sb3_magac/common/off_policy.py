@@ -82,7 +82,7 @@ def maybe_make_env(env: Any, verbose: int = 0) -> Any:
         from ..wrappers import MultiAgentVecEnv
 
         if verbose >= 1:
-            print(f"Wrapping the {type(env).__name__} in a MultiAgentVecEnv (one copy)")
+            print("Wrapping the PettingZoo ParallelEnv in a MultiAgentVecEnv (one copy)")
         return MultiAgentVecEnv(lambda: env, n_envs=1)
     return env
 
