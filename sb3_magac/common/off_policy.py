@@ -19,7 +19,7 @@ from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 from gymnasium import spaces
-from pettingzoo.utils.env import ParallelEnv
+from pettingzoo.utils.env import AECEnv, ParallelEnv
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.common.utils import check_for_correct_spaces
@@ -51,9 +51,11 @@ class AgentLayout:
             raise TypeError("no environment given")
         if not isinstance(env, VecEnv):
             kind = type(env).__name__
-            if hasattr(env, "possible_agents"):  # a ParallelEnv is wrapped before this: an AEC env
+            if isinstance(env, AECEnv):
                 raise TypeError(f"got a PettingZoo AEC env ({kind}); convert it with "
                                 f"pettingzoo.utils.conversions.aec_to_parallel, or {HOW_TO_WRAP}")
+            if hasattr(env, "possible_agents"):
+                raise TypeError(f"got a raw PettingZoo env ({kind}); {HOW_TO_WRAP}")
             raise TypeError(f"got {kind}, not a multi-agent VecEnv; {HOW_TO_WRAP}")
         missing = [a for a in ("num_agents", "agent_names", "agent_classes", "class_obs_dims")
                    if not hasattr(env, a)]
