@@ -24,7 +24,7 @@ import numpy as np
 import yaml
 from tag_scripted import controller, predator_forces
 
-from sb3_magac.experiment import load_model
+from sb3_magac.runs import load_model
 from sb3_magac.wrappers import make_vec_env
 from sb3_magac.wrappers.scenarios import TAG_SHAPING, pincer_count
 from sb3_magac.wrappers.scripted import planar_action

@@ -63,7 +63,7 @@ def load_run(path: Path) -> Run | None:
 def collect(log_folders: Path | list[Path], env_id: str, algos: list[str] | None = None) -> dict[str, list[Run]]:
     """Runs per algorithm under the logs folder(s) for ``env_id`` (all algorithms found when ``algos`` is
     None). With several folders the curves are labelled ``<folder name>/<algo>``."""
-    from .experiment import run_dirs
+    from .runs import run_dirs
 
     folders = [Path(f) for f in (log_folders if isinstance(log_folders, list) else [log_folders])]
     out: dict[str, list[Run]] = {}
@@ -141,6 +141,28 @@ def plot_curves(per_algo: dict[str, list[Run]], env_id: str, png: Path,
     ax.set(xlabel="training episodes (25 env steps each)", ylabel="evaluation score", title=env_id)
     ax.legend(fontsize=8, loc="lower right")
     ax.grid(alpha=0.3)
+    fig.tight_layout()
+    png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return png
+
+
+def plot_monitor(monitor_csv: Path, png: Path, title: str, lines: dict[str, float] | None = None,
+                 window: int = 40) -> Path:
+    """A learning curve from ``monitor.csv``: episode scores, their rolling mean, and reference lines."""
+    plt = pyplot()
+    data = np.genfromtxt(monitor_csv, delimiter=",", names=True)
+    x, r = np.atleast_1d(data["env_steps"]), np.atleast_1d(data["r"])
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(x, r, ".", alpha=0.15, color="tab:blue", label="episode score")
+    if len(r) >= window:
+        ax.plot(x[window - 1:], np.convolve(r, np.ones(window) / window, "valid"), color="tab:blue",
+                label=f"rolling mean ({window} episodes)")
+    for (name, value), color in zip((lines or {}).items(), ("tab:gray", "tab:green", "tab:red")):
+        ax.axhline(value, ls="--", color=color, label=f"{name}: {value:.1f}")
+    ax.set(xlabel="env steps", ylabel="episode score", title=title)
+    ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(png, dpi=110)

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import yaml
 
-from sb3_magac.experiment import checkpoint_wall_time
+from sb3_magac.runs import checkpoint_wall_time
 
 SCRIPT = Path(sys.executable).with_name("sb3-magac")
 ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONUNBUFFERED": "1"}
@@ -341,7 +341,8 @@ def fake_run(path: Path, score: float | None) -> None:
 
 
 def test_the_table_says_whether_the_lead_is_larger_than_the_cis(tmp_path: Path) -> None:
-    from sb3_magac.benchmark import BenchmarkSpec, run_dir, write_tables
+    from sb3_magac.benchmark import BenchmarkSpec, run_dir
+    from sb3_magac.report import write_tables
 
     spec = BenchmarkSpec(algos=("magac", "magac-dd", "maac", "sac"), envs=("cover-3", "tag-3v1", "formation-3"),
                          seeds=(0, 1, 2), log_folder=tmp_path)
@@ -362,7 +363,8 @@ def test_the_table_says_whether_the_lead_is_larger_than_the_cis(tmp_path: Path) 
 
 
 def test_the_figures_use_the_tables_runs_only(tmp_path: Path) -> None:
-    from sb3_magac.benchmark import BenchmarkSpec, curves, run_dir, write_tables
+    from sb3_magac.benchmark import BenchmarkSpec, run_dir
+    from sb3_magac.report import curves, write_tables
 
     spec = BenchmarkSpec(algos=("magac", "maac"), envs=("cover-3",), seeds=(0, 1), log_folder=tmp_path)
 

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 import yaml
 
-from sb3_magac.experiment import checkout_commit, checkout_diff, installed_commit
 from sb3_magac.hyperparams import ALGOS, hyperparams_for, load_zoo, merge, unread_reward_kwargs, zoo_algos
+from sb3_magac.provenance import checkout_commit, checkout_diff, installed_commit
 
 SCRIPT = Path(sys.executable).with_name("sb3-magac")
 ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONUNBUFFERED": "1"}
@@ -356,7 +356,7 @@ print(signal.getsignal(signal.SIGTERM) is signal.SIG_DFL)
 
 
 def test_atomic_write_keeps_the_old_file_when_interrupted(tmp_path: Path) -> None:
-    from sb3_magac.experiment import atomic_write
+    from sb3_magac.runs import atomic_write
 
     target = tmp_path / "model.zip"
     target.write_bytes(b"good")
