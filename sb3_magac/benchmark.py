@@ -364,6 +364,8 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
 
     for algo in spec.algos:
         algo_class(algo)
+    for env_id in spec.envs:  # an unknown env id or env kwarg: one error before anything is queued
+        learners(env_id, env_kwargs_for(spec, env_id))
     check_params(spec)
     if report_only:
         if not (found := results(spec)):  # a typo'd folder or grid would otherwise replace a table with an empty one

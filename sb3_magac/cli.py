@@ -31,6 +31,24 @@ def _positive(text: str) -> int:
     raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
 
 
+def _folder(text: str) -> str:
+    """A logs folder: it may not exist yet (it is made), but it may not be a file."""
+    if Path(text).exists() and not Path(text).is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a file, not a folder; give a logs folder (made if missing)")
+    return text
+
+
+def _steps(text: str) -> int:
+    """A budget in agent-steps: a whole number >= 1, or -1 for the zoo's (``-n``'s default, as in rl-zoo)."""
+    if text.strip() == "-1":
+        return -1
+    try:
+        return _positive(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"expected agent-steps >= 1, got {text!r} (leave -n out for the zoo's "
+                                         "budget)") from None
+
+
 def _budget(text: str) -> int:
     """``paper`` (5000 episodes) or a number of episodes."""
     from .benchmark import PAPER_EPISODES
@@ -46,7 +64,7 @@ def _budget(text: str) -> int:
 def _common(p: argparse.ArgumentParser, env_default: str = "cover-3") -> None:
     p.add_argument("--algo", default="magac", help="magac, sac, ... (the zoo's file name)")
     p.add_argument("--env", default=env_default, help="env id: cover-N, formation-N, tag-PvQ, or an mpe2 module")
-    p.add_argument("-f", "--log-folder", default="logs", help="the logs folder (rl-zoo layout)")
+    p.add_argument("-f", "--log-folder", type=_folder, default="logs", help="the logs folder (rl-zoo layout)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--env-kwargs", nargs="+", metavar="KEY:VALUE", help="env keyword arguments (YAML values)")
     p.add_argument("--device", default="auto", help="torch device: auto, cpu, cuda")
@@ -60,7 +78,7 @@ def _model_args(p: argparse.ArgumentParser, n_episodes: int) -> None:
     group = p.add_mutually_exclusive_group()
     group.add_argument("--load-best", action="store_true", help="load best_model.zip")
     group.add_argument("--load-checkpoint", type=int, metavar="K", help="load rl_model_<K>_steps.zip")
-    p.add_argument("--n-episodes", type=int, default=n_episodes, help="whole env episodes")
+    p.add_argument("--n-episodes", type=_positive, default=n_episodes, help="whole env episodes")
     p.add_argument("--deterministic", action=argparse.BooleanOptionalAction, default=True,
                    help="the actor's mean action (default) or samples (--no-deterministic)")
     p.add_argument("--record", metavar="OUT.gif|OUT.mp4", help="record a headless video (rgb_array)")
@@ -72,8 +90,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     train = sub.add_parser("train", help="train an agent into the logs folder")
     _common(train)
-    train.add_argument("-n", "--n-timesteps", type=int, default=-1, help="budget in agent-steps (default: zoo)")
-    train.add_argument("--n-envs", type=int, help="env copies (default: zoo)")
+    train.add_argument("-n", "--n-timesteps", type=_steps, default=-1, help="budget in agent-steps (default: zoo)")
+    train.add_argument("--n-envs", type=_positive, help="env copies (default: zoo)")
     train.add_argument("--eval-freq", type=int, default=10_000, help="evaluate every F agent-steps (<=0: never)")
     train.add_argument("--eval-episodes", type=int, default=20, help="whole episodes per evaluation")
     train.add_argument("--final-episodes", type=int, default=200, help="episodes scored at the end (0: none)")
@@ -99,11 +117,13 @@ def build_parser() -> argparse.ArgumentParser:
     rec = sub.add_parser("record-video", help="record a trained agent headless (GIF or MP4)")
     _common(rec)
     _model_args(rec, 1)
-    rec.add_argument("-o", "--output", dest="record", help="the video file (default: <run>/videos/<env>.gif)")
+    rec.add_argument("-o", "--output", dest="record",
+                     help="the video file (default: <run>/videos/<env>-<model file stem>.gif)")
     rec.set_defaults(func=cmd_record, render=False)
 
     plot = sub.add_parser("plot", help="learning curves over seeds and the final-score table")
-    plot.add_argument("-f", "--log-folder", nargs="+", default=["logs"], help="one or more logs folders")
+    plot.add_argument("-f", "--log-folder", type=_folder, nargs="+", default=["logs"],
+                      help="one or more logs folders")
     plot.add_argument("--env", default="cover-3")
     plot.add_argument("--algo", nargs="+", help="algorithms to show (default: all found)")
     plot.add_argument("-o", "--output", help="the PNG (default: <log_folder>/<env>_curves.png); .md/.csv beside")
@@ -121,8 +141,8 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--n-startup-trials", type=int, default=5)
     tune.add_argument("--n-evaluations", type=int, default=4, help="evaluations per trial (pruning points)")
     tune.add_argument("--eval-episodes", type=int, default=50)
-    tune.add_argument("-n", "--n-timesteps", type=int, default=-1, help="budget per trial (default: zoo)")
-    tune.add_argument("--n-envs", type=int)
+    tune.add_argument("-n", "--n-timesteps", type=_steps, default=-1, help="budget per trial (default: zoo)")
+    tune.add_argument("--n-envs", type=_positive)
     tune.add_argument("-params", "--hyperparams", nargs="+", metavar="KEY:VALUE", help="fixed overrides")
     tune.add_argument("--timeout", type=float, help="seconds")
     tune.add_argument("--sampler-seed", type=int)
@@ -134,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--envs", nargs="+", help="env ids (default: cover-3 formation-3 tag-3v1)")
     bench.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     bench.add_argument("--budget", type=_budget, default="paper", help="'paper' (5000 episodes) or episodes")
-    bench.add_argument("-f", "--log-folder", default="logs/benchmark")
+    bench.add_argument("-f", "--log-folder", type=_folder, default="logs/benchmark")
     bench.add_argument("--eval-episodes", type=int, default=1000, help="final episodes per run (the paper: 1000)")
     bench.add_argument("--curve-evals", type=int, default=10, help="evaluations per run for the curves")
     bench.add_argument("--curve-episodes", type=int, default=20)
@@ -165,7 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="a short MAGAC run on cover-3: model zip, score, learning curve")
     demo.add_argument("--env", default="cover-3")
     demo.add_argument("--env-steps", type=int, default=25_000)
-    demo.add_argument("--n-envs", type=int, default=1)
+    demo.add_argument("--n-envs", type=_positive, default=1)
     demo.add_argument("--seed", type=int, default=0)
     demo.add_argument("--eval-episodes", type=int, default=200)
     demo.add_argument("--out", default="demo-run")
@@ -194,7 +214,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with stop_signals():  # kill (SIGTERM) stops as Ctrl-C does: the model, or a checkpoint, is saved
             return args.func(args)
-    except (ZooError, CliError, ValueError, TypeError, FileNotFoundError, ImportError) as err:
+    except (ZooError, CliError, ValueError, TypeError, FileNotFoundError, NotADirectoryError, PermissionError,
+            ImportError) as err:
         message = str(err).splitlines()[0] if str(err) else type(err).__name__
         print(f"sb3-magac: error: {message}", file=sys.stderr)
         return 2

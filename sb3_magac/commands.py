@@ -57,7 +57,9 @@ def cmd_train(args: argparse.Namespace) -> int:
     _threads(args.threads)
     algo_class(args.algo)
     if args.trained_agent and not Path(args.trained_agent).is_file():
-        raise FileNotFoundError(f"-i: model file {args.trained_agent} not found")
+        if not Path(args.trained_agent + ".zip").is_file():  # as load(), the suffix is optional
+            raise FileNotFoundError(f"-i: model file {args.trained_agent} not found")
+        args.trained_agent += ".zip"
     progress = sys.stdout.isatty() if args.progress is None else args.progress
     spec = _spec(args, eval_freq=args.eval_freq, final_episodes=args.final_episodes, save_freq=args.save_freq,
                  save_replay_buffer=args.save_replay_buffer,

@@ -182,6 +182,9 @@ def build(spec: TrainSpec, config: dict[str, Any]) -> tuple[BaseAlgorithm, Any]:
             replay = replay_buffer_beside(spec.trained_agent)
             if replay.is_file():
                 model.load_replay_buffer(replay)
+                if spec.verbose:
+                    print(f"continuing with the replay buffer saved beside it: {replay} "
+                          f"({model.replay_buffer.size() * model.n_envs} agent-transitions)", flush=True)
         else:
             model = cls(zoo["policy"], env, seed=spec.seed, device=spec.device, verbose=0, **kwargs)
     except BaseException:
@@ -236,6 +239,11 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
     final = run_dir / f"{spec.env_id}.zip"
     n_timesteps = int(config.get("n_timesteps", 100_000))
     copies = int(config.get("n_envs", 1))
+    starts = int(config.get("learning_starts", getattr(model, "learning_starts", 0)))
+    if spec.trained_agent is None and n_timesteps <= starts:
+        warnings.warn(f"{spec.algo} on {spec.env_id}: the budget, {n_timesteps} agent-steps, is not past "
+                      f"learning_starts ({starts}): no gradient step will be taken (lower it, e.g. -params "
+                      f"learning_starts:{n_timesteps // 4})", UserWarning, stacklevel=2)
     if spec.verbose:
         print(f"training {spec.algo} on {spec.env_id}: {n_timesteps} agent-steps = "
               f"{env_steps_of(n_timesteps, n_agents)} env steps ({n_agents} learning agents, "
@@ -262,6 +270,8 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
                               "env_steps": int(env_steps_of(model.num_timesteps, n_agents)),
                               "n_agents": n_agents, "wall_time_s": round(wall, 1), "interrupted": stop is not None,
                               "commit": commit}
+    if spec.trained_agent is not None:  # train -i: this run goes on from that zip (plot joins the two)
+        result["continued_from"] = str(Path(spec.trained_agent).resolve())
     if stop is None and spec.final_episodes > 0:
         scores = score(model, spec.env_id, spec.final_episodes, **config.get("env_kwargs", {}))
         result.update(score=float(scores.mean()), score_ci=confidence_interval(scores), score_std=float(scores.std()),

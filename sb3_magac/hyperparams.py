@@ -14,6 +14,7 @@ the string; :func:`split_entry` hands the algorithm SB3's ``LinearSchedule``.
 from __future__ import annotations
 
 import inspect
+import re
 import types
 import typing
 from collections.abc import Callable
@@ -168,6 +169,13 @@ def check_entry(algo: str, entry: dict[str, Any], where: str) -> dict[str, Any]:
             raise ZooError(f"{where}: {key} must be a positive integer, got {value!r}")
         if key == "policy" and not isinstance(value, str):
             raise ZooError(f"{where}: policy must be a policy name, got {value!r}")
+        if key == "train_freq":
+            _check_train_freq(value, where)
+            continue
+        if key == "ent_coef" and isinstance(value, str) and not re.fullmatch(r"auto(_\d*\.?\d+(e-?\d+)?)?", value):
+            raise ZooError(f"{where}: ent_coef={value!r}: give a number, 'auto' or 'auto_<initial value>' "
+                           "(e.g. auto_0.1), as SB3 reads it")
+        _check_range(key, value, where)
         if key in params and key in hints and isinstance(value, str) and _takes_schedule(hints[key]):
             parse_schedule(key, value, where)
         elif key in params and key in hints and not _accepts(hints[key], value):
@@ -297,6 +305,35 @@ def merge(entry: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+# the ranges of numeric keys that SB3 or the update would otherwise take and fail on (or learn nothing with)
+RANGES: dict[str, tuple[float, float | None]] = {
+    "gamma": (0.0, 1.0), "tau": (0.0, 1.0), "decay": (0.0, 1.0), "batch_size": (1, None), "buffer_size": (1, None),
+    "learning_starts": (0, None), "target_update_interval": (1, None), "policy_delay": (1, None),
+}
+
+
+def _check_range(key: str, value: Any, where: str) -> None:
+    low, high = RANGES.get(key, (None, None))
+    if low is None or not isinstance(value, int | float) or isinstance(value, bool):
+        return
+    if value < low or (high is not None and value > high):
+        span = f"between {low} and {high}" if high is not None else f">= {low}"
+        raise ZooError(f"{where}: {key}={value!r} is out of range: it must be {span}")
+
+
+def _check_train_freq(value: Any, where: str) -> None:
+    """``train_freq``: env steps between updates, ``N`` or ``[N, step]`` as rl-zoo writes it. Episodes are
+    refused: SB3 trains per episode only with one env slot, and a multi-agent VecEnv has one per agent."""
+    steps = value[0] if isinstance(value, list | tuple) and len(value) == 2 else value
+    unit = value[1] if isinstance(value, list | tuple) and len(value) == 2 else "step"
+    if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1 or unit not in ("step", "episode"):
+        raise ZooError(f"{where}: train_freq must be a number of steps >= 1 or [N, step], got {value!r}")
+    if unit == "episode":
+        raise ZooError(f"{where}: train_freq {value!r}: training every N episodes needs a VecEnv of one slot in "
+                       "SB3, and a multi-agent one has a slot per agent; give steps (train_freq: 25 is once an "
+                       "episode of the particle worlds)")
+
+
 def split_entry(algo: str, config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     """(zoo keys, constructor kwargs) of a checked entry; ``policy`` is filled with the algorithm's default and
     ``lin_<v>`` strings become schedules (:func:`schedules`)."""
@@ -310,8 +347,11 @@ def schedules(algo: str, kwargs: dict[str, Any]) -> dict[str, Any]:
     """``kwargs`` with each ``lin_<v>`` string of a key that takes a schedule replaced by SB3's
     ``LinearSchedule`` (what the algorithm's constructor or ``load`` is given)."""
     hints = _all_hints(algo_class(algo)[0])
-    return {k: parse_schedule(k, v, "-params") if isinstance(v, str) and _takes_schedule(hints.get(k)) else v
-            for k, v in kwargs.items()}
+    out = {k: parse_schedule(k, v, "-params") if isinstance(v, str) and _takes_schedule(hints.get(k)) else v
+           for k, v in kwargs.items()}
+    if isinstance(out.get("train_freq"), list):  # YAML has no tuples: [4, step] -> SB3's (4, "step")
+        out["train_freq"] = tuple(out["train_freq"])
+    return out
 
 
 def dump_entry(config: dict[str, Any]) -> str:

@@ -41,6 +41,7 @@ class Run:
     final: float
     final_ci: float
     n_episodes: int
+    continued_from: Path | None = None  # train -i: the zip this run went on from
 
 
 def load_run(path: Path) -> Run | None:
@@ -50,19 +51,40 @@ def load_run(path: Path) -> Run | None:
     if evals.is_file():
         with np.load(evals) as data:
             steps, curve = data["env_steps"].astype(float), data["results"].mean(axis=1)
-    final, ci, n = (float(curve[-1]) if len(curve) else float("nan")), float("nan"), 0
+    final, ci, n, source = (float(curve[-1]) if len(curve) else float("nan")), float("nan"), 0, None
     if res.is_file():
         info = json.loads(res.read_text())
         if "score" in info:
             final, ci, n = float(info["score"]), float(info.get("score_ci", float("nan"))), int(info["n_episodes"])
+        source = Path(info["continued_from"]) if info.get("continued_from") else None
     if not len(curve) and np.isnan(final):
         return None
-    return Run(path, steps, curve, final, ci, n)
+    return Run(path, steps, curve, final, ci, n, source)
+
+
+def join_continued(runs: list[Run]) -> list[Run]:
+    """One run per seed: a run that a later one went on from (``train -i <run>/<zip>``, oldest first) is
+    dropped, its curve put in front of the later run's (up to where that one starts). The source is found by
+    its folder name beside the later run, so a moved logs folder keeps its chains."""
+    by_name = {r.path.name: r for r in runs}
+    joined: set[str] = set()
+    for run in runs:
+        src = run.continued_from
+        if src is None or src.parent.name == run.path.name or src.parent.parent.name != run.path.parent.name:
+            continue  # not continued, continued in its own folder (a benchmark resume), or from elsewhere
+        if (prev := by_name.get(src.parent.name)) is None:
+            continue
+        before = prev.env_steps < run.env_steps[0] if len(run.env_steps) else np.ones(len(prev.env_steps), bool)
+        run.env_steps = np.concatenate([prev.env_steps[before], run.env_steps])
+        run.curve = np.concatenate([prev.curve[before], run.curve])
+        joined.add(prev.path.name)
+    return [r for r in runs if r.path.name not in joined]
 
 
 def collect(log_folders: Path | list[Path], env_id: str, algos: list[str] | None = None) -> dict[str, list[Run]]:
     """Runs per algorithm under the logs folder(s) for ``env_id`` (all algorithms found when ``algos`` is
-    None). With several folders the curves are labelled ``<folder name>/<algo>``."""
+    None), a continued run and its source as one (:func:`join_continued`). With several folders the curves
+    are labelled ``<folder name>/<algo>``."""
     from .runs import run_dirs
 
     folders = [Path(f) for f in (log_folders if isinstance(log_folders, list) else [log_folders])]
@@ -70,7 +92,7 @@ def collect(log_folders: Path | list[Path], env_id: str, algos: list[str] | None
     for folder in folders:
         names = algos or (sorted(p.name for p in folder.iterdir() if p.is_dir()) if folder.is_dir() else [])
         for algo in names:
-            runs = [r for _, p in run_dirs(folder, algo, env_id) if (r := load_run(p)) is not None]
+            runs = join_continued([r for _, p in run_dirs(folder, algo, env_id) if (r := load_run(p)) is not None])
             if runs:
                 out[f"{folder.name}/{algo}" if len(folders) > 1 else algo] = runs
     log_folder = ", ".join(str(f) for f in folders)

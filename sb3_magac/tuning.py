@@ -26,6 +26,7 @@ import yaml
 
 from .experiment import TrainSpec, resolve_config, train_run
 from .hyperparams import ZooError, algo_class, dump_entry
+from .wrappers import make_vec_env
 
 
 def _optuna() -> Any:
@@ -134,8 +135,10 @@ def make_study(storage_url: str, study_name: str, sampler: str = "tpe", pruner: 
                                pruner=pruners[pruner](), direction="maximize", load_if_exists=True)
 
 
-def objective(spec: TrainSpec, n_evaluations: int, study_dir: Path) -> Callable[[Any], float]:
-    """The trial function: sample, train with evaluations reported to the pruner, return the last score."""
+def objective(spec: TrainSpec, n_evaluations: int, study_dir: Path,
+              command: str = "sb3-magac tune") -> Callable[[Any], float]:
+    """The trial function: sample, train with evaluations reported to the pruner, return the last score.
+    Each trial records its config and the ``command`` that ran it (``best.yml`` names the best one's)."""
     optuna = _optuna()
     sample = SAMPLERS.get(spec.algo)
     if sample is None:
@@ -149,6 +152,7 @@ def objective(spec: TrainSpec, n_evaluations: int, study_dir: Path) -> Callable[
         n_timesteps = int(config.get("n_timesteps", 100_000))
         trial.set_user_attr("config", config)
         trial.set_user_attr("worker", f"{os.uname().nodename}:{os.getpid()}")
+        trial.set_user_attr("command", command)
         trial_spec = TrainSpec(**{**vars(spec), "params": params, "seed": spec.seed + trial.number,
                                   "eval_freq": max(1, n_timesteps // n_evaluations), "final_episodes": 0,
                                   "save_freq": -1, "progress_bar": False, "args": None})
@@ -178,10 +182,10 @@ def write_report(study: Any, study_dir: Path, algo: str, env_id: str, command: s
     csv_path = study_dir / "trials.csv"
     with csv_path.open("w", newline="") as f:
         writer = csv.writer(f)
-        writer.writerow(["number", "state", "value", *keys, "worker"])
+        writer.writerow(["number", "state", "value", *keys, "n_timesteps", "worker"])
         for t in states:
             writer.writerow([t.number, t.state.name, t.value, *(t.params.get(k) for k in keys),
-                             t.user_attrs.get("worker", "")])
+                             t.user_attrs.get("config", {}).get("n_timesteps", ""), t.user_attrs.get("worker", "")])
     done = [t for t in states if t.state.name == "COMPLETE"]
     if not done:
         return csv_path, None
@@ -189,9 +193,24 @@ def write_report(study: Any, study_dir: Path, algo: str, env_id: str, command: s
     best_path = study_dir / "best.yml"
     header = (f"# {algo} on {env_id}: best of {len(done)} complete trials ({len(states)} in all) of optuna study "
               f"{study.study_name!r}: trial {best.number}, last-evaluation score {best.value:.2f}\n"
-              f"# obtained by: {command}\n")
+              f"# obtained by: {best.user_attrs.get('command', command)}\n")
     best_path.write_text(header + dump_entry({env_id: best.user_attrs["config"]}))
     return csv_path, best_path
+
+
+def check_study_settings(study: Any, storage: str, settings: dict[str, Any]) -> None:
+    """One study, one search: the first ``tune`` records its fixed settings (``-n``, ``-params``,
+    ``--env-kwargs``, ``--n-evaluations``); a later one with others is refused, so trials of different budgets
+    are never ranked together."""
+    had = study.user_attrs.get("settings")
+    if had is None:
+        study.set_user_attr("settings", settings)
+        return
+    if had != settings:
+        diff = next((k, had.get(k), settings.get(k)) for k in settings if had.get(k) != settings.get(k))
+        raise ValueError(f"study {study.study_name!r} at {storage} was run with other settings ({diff[0]}: there "
+                         f"{diff[1]}, here {diff[2]}): give this command the study's -n, -params, --env-kwargs and "
+                         "--n-evaluations, or start another study (--study-name)")
 
 
 def tune(spec: TrainSpec, n_trials: int, storage: str | None = None, study_name: str | None = None,
@@ -201,11 +220,14 @@ def tune(spec: TrainSpec, n_trials: int, storage: str | None = None, study_name:
     """Run ``n_trials`` trials in this process (``n_jobs`` threads) on the shared study; report it."""
     optuna = _optuna()
     algo_class(spec.algo)
-    resolve_config(spec.algo, spec.env_id, spec.params, spec.env_kwargs)  # bad keys fail before any trial
+    config = resolve_config(spec.algo, spec.env_id, spec.params, spec.env_kwargs)  # bad keys fail before any trial
+    make_vec_env(spec.env_id, **config.get("env_kwargs", {})).close()  # so does an unknown env id or env kwarg
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = storage or default_storage(spec.log_folder)
     study_name = study_name or f"{spec.algo}-{spec.env_id}"
     study = make_study(storage, study_name, sampler, pruner, n_startup_trials, n_evaluations, sampler_seed)
+    check_study_settings(study, storage, {"params": spec.params, "env_kwargs": spec.env_kwargs,
+                                          "n_evaluations": n_evaluations})
     study_dir = Path(spec.log_folder) / spec.algo / f"tune_{study_name}"
     study_dir.mkdir(parents=True, exist_ok=True)
 
@@ -216,8 +238,8 @@ def tune(spec: TrainSpec, n_trials: int, storage: str | None = None, study_name:
             best = f"  (best so far: trial {study.best_trial.number}, {study.best_value:.2f})"
         print(f"trial {trial.number}: {trial.state.name.lower()}{value}{best}", flush=True)
 
-    study.optimize(objective(spec, n_evaluations, study_dir), n_trials=n_trials, n_jobs=n_jobs, timeout=timeout,
-                   callbacks=[log], catch=(ValueError,))
+    study.optimize(objective(spec, n_evaluations, study_dir, command), n_trials=n_trials, n_jobs=n_jobs,
+                   timeout=timeout, callbacks=[log], catch=(ValueError,))
     csv_path, best_path = write_report(study, study_dir, spec.algo, spec.env_id, command)
     counts: dict[str, int] = {}
     for t in study.trials:

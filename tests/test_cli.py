@@ -152,6 +152,11 @@ def test_train_continues_from_a_zip(trained: Path) -> None:
     assert json.loads((run / "results.json").read_text())["timesteps"] == 4500
     with np.load(run / "evaluations.npz") as ev:  # the rhythm continues: one evaluation at 4500
         assert ev["timesteps"].tolist() == [4500]
+    # plot counts the two segments as one seed: the continued run, its curve from the first run's start
+    from sb3_magac.plotting import collect
+
+    (only,) = collect(trained / "logs", "cover-3")["magac"]
+    assert only.path == run and only.env_steps.tolist() == [500, 1000, 1500]
 
 
 def test_a_lin_learning_rate_falls_over_the_whole_run_across_a_resume(tmp_path: Path) -> None:
@@ -253,6 +258,30 @@ def test_a_reward_kwarg_the_update_never_reads_warns(algo: str, params: dict, en
         resolve_config(algo, "cover-3", *mended)
 
 
+def test_zoo_values_are_checked_before_a_run() -> None:
+    """YAML has no tuples: ``train_freq: [4, step]`` reaches SB3 as ``(4, "step")``; a bad value names its key."""
+    from sb3_magac.hyperparams import ZooError, check_entry, split_entry
+
+    entry = check_entry("magac", {"train_freq": [4, "step"]}, "-params")
+    assert split_entry("magac", entry)[1]["train_freq"] == (4, "step")
+    for bad in ([0, "step"], [4, "steps"], "often"):
+        with pytest.raises(ZooError, match="train_freq must be a number of steps >= 1 or \\[N, step\\]"):
+            check_entry("magac", {"train_freq": bad}, "-params")
+    # values SB3 would take and then fail on mid-run (or learn nothing with) are refused before a run starts
+    for key, bad, says in (("gamma", 1.5, "between 0.0 and 1.0"), ("batch_size", 0, ">= 1"), ("tau", -0.1, "between"),
+                           ("learning_starts", -5, ">= 0")):
+        with pytest.raises(ZooError, match=f"-params: {key}={bad!r} is out of range: it must be {says}"):
+            check_entry("magac", {key: bad}, "-params")
+    with pytest.raises(ZooError, match="ent_coef='auto_abc': give a number, 'auto' or 'auto_<initial value>'"):
+        check_entry("magac", {"ent_coef": "auto_abc"}, "-params")
+    assert check_entry("magac", {"ent_coef": "auto_0.1", "gamma": 1.0, "learning_starts": 0}, "-params")
+    from sb3_magac import MAGAC
+
+    for policy_kwargs in ({"hidden_dim": 0}, {"net_arch": [64, "wide"]}):  # network sizes, where they are built
+        with pytest.raises(ValueError, match="layer sizes must be whole numbers >= 1, got .*: check policy_kwargs"):
+            MAGAC("GraphPolicy", "cover-3", policy_kwargs=policy_kwargs)
+
+
 def test_the_cli_says_its_warning_in_one_line(tmp_path: Path) -> None:
     res = cli("train", "--algo", "sac", "--env", "cover-3", "-n", "200", "--final-episodes", "1", "--eval-freq", "0",
               "--no-progress", "--env-kwargs", "difference_reward:3", cwd=tmp_path)
@@ -298,7 +327,14 @@ def test_magac_dd_entries_are_magacs_plus_the_dual_critic() -> None:
     (["enjoy", "--model", "bad.zip", "--record", "x.avi"], "bad.zip is not a model zip"),
     (["tune", "--sampler", "grid", "-n", "10"], "unknown sampler 'grid'"),
     (["plot", "--env", "cover-3"], "no finished runs for cover-3"),
-    (["train", "--n-envs", "two"], "argument --n-envs: invalid int value: 'two'"),
+    (["train", "--n-envs", "two"], "argument --n-envs: expected a whole number >= 1, got 'two'"),
+    (["train", "--n-envs", "0"], "argument --n-envs: expected a whole number >= 1, got '0'"),
+    (["train", "-n", "0"], "argument -n/--n-timesteps: expected agent-steps >= 1, got '0'"),
+    (["train", "-f", "bad.zip"], "argument -f/--log-folder: bad.zip is a file, not a folder"),
+    (["plot", "-f", "logs", "bad.zip"], "argument -f/--log-folder: bad.zip is a file, not a folder"),
+    (["train", "-params", "train_freq:[1, episode]"], "training every N episodes needs a VecEnv of one slot"),
+    (["tune", "--env", "cover3", "-n", "10"], "unknown env id 'cover3'"),
+    (["benchmark", "--algos", "magac", "--envs", "cover3", "--budget", "1", "-f", "logs"], "unknown env id 'cover3'"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path: Path, args: list[str], message: str) -> None:
     (tmp_path / "bad.zip").write_bytes(b"not a zip")
@@ -407,6 +443,15 @@ def test_tune_two_processes_share_the_sqlite_default(tmp_path: Path) -> None:
     best = yaml.safe_load((study_dir / "best.yml").read_text())
     assert set(best) == {"cover-3"} and best["cover-3"]["n_timesteps"] == 600
     assert (study_dir / "best.yml").read_text().startswith("# magac on cover-3: best of")
+    # a later tune of the study with another budget is refused (its trials would be ranked with these), and
+    # adds nothing; best.yml still names the command of the best trial
+    later = [*TUNE, "--study-name", "shared"]
+    later[later.index("600")] = "60"
+    res = cli(*later, "--n-trials", "0", cwd=tmp_path)
+    assert res.returncode == 2 and "was run with other settings (params:" in res.stderr, res.stderr
+    assert "--study-name shared" in (study_dir / "best.yml").read_text().splitlines()[1]
+    assert " -n 600 " in (study_dir / "best.yml").read_text().splitlines()[1]
+    assert len((study_dir / "trials.csv").read_text().splitlines()) == 5
 
 
 def _postgres_url() -> str | None:

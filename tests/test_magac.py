@@ -166,6 +166,8 @@ def test_env_without_layout_is_refused(maker: str) -> None:
                                     1, base_class="stable_baselines3")
     with pytest.raises(TypeError, match="aec_to_parallel" if maker == "aec" else "make_vec_env"):
         MAGAC("GraphPolicy", env)
+    with pytest.raises(ValueError, match="MAGAC needs an env to size its networks.*MAGAC.load\\(path\\)"):
+        MAGAC("GraphPolicy", None)
 
 
 def test_a_parallel_env_is_wrapped_as_sb3_wraps_a_gym_env(tmp_path: Path) -> None:

@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch as th
+from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 
-from sb3_magac import MAGAC, MultiAgentReplayBuffer
+from sb3_magac import MAGAC, MultiAgentReplayBuffer, episode_scores
 from sb3_magac.wrappers import make_vec_env
 
 SMALL = {"hidden_dim": 32, "net_arch": [32, 32]}
@@ -59,6 +60,12 @@ def test_evaluate_policy_reports_episode_scores() -> None:
     rewards, lengths = evaluate_policy(model, env, n_eval_episodes=12, return_episode_rewards=True)
     assert len(rewards) == 12 and set(lengths) == {25}
     assert -1000 < np.mean(rewards) < 0
+    # as the README says, SB3 counts slot-episodes: 12 of them are 4 env episodes (2 copies x 2), each listed
+    # by its 3 slots; episode_scores counts each once, the same 4 scores
+    values, counts = np.unique(np.round(rewards, 4), return_counts=True)
+    assert len(values) == 4 and set(counts) == {3}
+    once = episode_scores(model, make_vec_env("cover-3", n_envs=2, seed=3), 4)
+    np.testing.assert_allclose(np.sort(once), values, atol=1e-3)
 
 
 def test_get_and_set_parameters_roundtrip() -> None:
@@ -107,6 +114,13 @@ def test_replay_buffer_is_joint_and_saves(tmp_path) -> None:
     for key in MultiAgentReplayBuffer.ARRAYS:
         np.testing.assert_array_equal(getattr(other.replay_buffer, key), getattr(buf, key))
     other.learn(60)  # and it trains from the loaded buffer
+    # a buffer of another layout (1 copy, or cover-4) is refused at load, and the model's own buffer stays
+    for wrong, says in ((model_on(n_envs=1), "2 env copies x 3 agents .* has 1 copies x 3 agents"),
+                        (model_on("cover-4"), "x 3 agents \\(obs \\(18,\\).*x 4 agents \\(obs \\(24,\\)")):
+        own = wrong.replay_buffer
+        with pytest.raises(ValueError, match=says):
+            wrong.load_replay_buffer(tmp_path / "buf.pkl")
+        assert wrong.replay_buffer is own
 
 
 def test_load_names_a_missing_corrupt_or_foreign_zip(tmp_path) -> None:
@@ -126,6 +140,14 @@ def test_load_names_a_missing_corrupt_or_foreign_zip(tmp_path) -> None:
             MAGAC.load(tmp_path / name)
     with pytest.raises(ValueError, match="holds a MAGAC model, not a MASAC one: load it with MAGAC.load"):
         MASAC.load(tmp_path / "m.zip")
+    with open(tmp_path / "m.zip", "rb") as f:  # an open file is checked too, and read from where it was
+        with pytest.raises(ValueError, match="the file object holds a MAGAC model, not a MASAC one"):
+            MASAC.load(f)
+        assert f.tell() == 0 and MAGAC.load(f).algo_class == "MAGAC"
+    SAC("MlpPolicy", "Pendulum-v1").save(tmp_path / "sac.zip")  # a single-agent SB3 zip has no agent layout
+    with pytest.raises(ValueError, match=r"single-agent model \(policy from stable_baselines3.sac.policies.*"
+                                         r"load it with stable_baselines3's SAC.load \(sb3-magac: --algo sac\)"):
+        MAGAC.load(tmp_path / "sac.zip")
     assert (tmp_path / "m.zip").read_bytes() == saved
 
 

@@ -729,6 +729,11 @@ def test_unknown_env_id() -> None:
     with pytest.raises(ValueError, match=f"no '{stale}': it installs '{newest}'; pass 'simple_line'"):
         make_vec_env(stale)
     assert parse_env_id("simple_line").module == newest == mpe2_module("simple_line")
+    for empty, needs in (("cover-0", "N >= 1"), ("formation-0", "N >= 1"), ("tag-0v1", "P >= 1 predators"),
+                         ("tag-3v0", "Q >= 1 prey")):
+        with pytest.raises(ValueError, match=needs):
+            parse_env_id(empty)
+    assert parse_env_id("cover-1").fixed == {"N": 1}
 
 
 def test_unknown_kwarg() -> None:
@@ -743,6 +748,10 @@ def test_unknown_kwarg() -> None:
         make_vec_env("tag-3v1", bogus=1)
     with pytest.raises(ValueError, match="unknown kwarg"):
         make_vec_env("cover-3", prey="flee")
+    for kwargs in ({"local_ratio": "abc"}, {"num_agent_neighbors": -1}):  # a known kwarg with a bad value
+        (key, value), = kwargs.items()
+        with pytest.raises(ValueError, match=rf"refused the env kwargs of 'cover-3' \({key}={value!r}\)"):
+            make_vec_env("cover-3", **kwargs)
     with pytest.raises(ValueError, match="unknown prey"):
         make_vec_env("tag-3v1", prey="sleepy")
 

@@ -223,12 +223,15 @@ def mpe2_module(family: str) -> str:
 
 def parse_env_id(env_id: str) -> ScenarioSpec:
     """``cover-3`` / ``formation-10`` / ``tag-3v1`` / an mpe2 module name -> its ``ScenarioSpec``."""
-    if m := re.fullmatch(r"cover-(\d+)", env_id):
-        return ScenarioSpec(mpe2_module("simple_spread"), {"N": int(m[1])}, split_cover)
-    if m := re.fullmatch(r"formation-(\d+)", env_id):
-        return ScenarioSpec(mpe2_module("simple_formation"), {"N": int(m[1])}, split_shared)
+    if m := re.fullmatch(r"(cover|formation)-(\d+)", env_id):
+        if int(m[2]) < 1:
+            raise ValueError(f"env id {env_id!r} has no agents: {m[1]}-N needs N >= 1 (e.g. {m[1]}-3)")
+        family, split = ("simple_spread", split_cover) if m[1] == "cover" else ("simple_formation", split_shared)
+        return ScenarioSpec(mpe2_module(family), {"N": int(m[2])}, split)
     if m := re.fullmatch(r"tag-(\d+)v(\d+)", env_id):
         p, q = int(m[1]), int(m[2])
+        if p < 1 or q < 1:
+            raise ValueError(f"env id {env_id!r}: tag-PvQ needs P >= 1 predators and Q >= 1 prey (e.g. tag-3v1)")
         return ScenarioSpec(mpe2_module("simple_tag"), {"num_adversaries": p, "num_good": q,
                                                        "num_obstacles": 3 if (p, q) == (6, 2) else 2}, split_tag)
     modules = _mpe2_modules()
@@ -274,7 +277,14 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
             raise ValueError(f"{key} must be a number >= 0, got {value!r}")
     if any(shaping.values()):
         split = functools.partial(spec.split, **{k: float(v) for k, v in shaping.items()})
-    env = _env_module(spec).parallel_env(**kwargs)
+    try:
+        env = _env_module(spec).parallel_env(**kwargs)
+        env.reset(seed=0)  # mpe2 checks some values only when it builds the world
+    except (TypeError, ValueError, AssertionError, IndexError) as err:
+        given = ", ".join(f"{k}={v!r}" for k, v in env_kwargs.items()) or "none"
+        why = f"{type(err).__name__}: {err or 'a failed check'}"
+        raise ValueError(f"mpe2's {spec.module} refused the env kwargs of {env_id!r} ({given}): {why}; check each "
+                         "value's type and range") from None
     if spec.split is split_tag and prey != "learn":
         if prey not in PREY_POLICIES:
             raise ValueError(f"unknown prey {prey!r}; use one of {sorted(PREY_POLICIES)} or 'learn'")

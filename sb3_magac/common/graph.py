@@ -57,6 +57,10 @@ def aggregate_edges(senders: th.Tensor, receivers: th.Tensor, act: nn.Module) ->
 
 def mlp(in_dim: int, hidden: Sequence[int], out_dim: int | None, activation_fn: type[nn.Module]) -> nn.Sequential:
     """Linear + activation for each hidden size, then an optional linear output layer."""
+    sizes = [in_dim, *hidden]
+    if any(not isinstance(h, int) or isinstance(h, bool) or h < 1 for h in sizes):
+        raise ValueError(f"layer sizes must be whole numbers >= 1, got {sizes}: check policy_kwargs (hidden_dim, "
+                         "net_arch)")
     layers: list[nn.Module] = []
     for h in hidden:
         layers += [nn.Linear(in_dim, h), activation_fn()]

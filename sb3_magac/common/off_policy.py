@@ -10,6 +10,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 import warnings
 import zipfile
 from collections.abc import Callable
@@ -21,6 +22,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo.utils.env import AECEnv, ParallelEnv
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.common.utils import check_for_correct_spaces
 from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
@@ -115,6 +117,10 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         self.algo_class = type(self).__name__  # saved in the zip's data, so load() can name a mismatch
         policy_kwargs = dict(policy_kwargs or {})
         env = maybe_make_env(env, int(kwargs.get("verbose", 0)))
+        if env is None and _init_setup_model:  # load() builds without env, then sets the saved layout
+            raise ValueError(f"{self.algo_class} needs an env to size its networks (the agent layout comes from "
+                             "it): pass a MultiAgentVecEnv, a scenario id such as 'cover-3' or a PettingZoo "
+                             f"ParallelEnv; to use a saved model without env: {self.algo_class}.load(path)")
         if env is not None:
             self.layout = AgentLayout.of(env)
             check_box_actions(env, self.algo_class)
@@ -134,8 +140,8 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         """SB3's ``load``, with one-line errors that name the problem: a missing file, a file that is not a
         complete model zip (corrupt, truncated, another format), or a zip saved by another algorithm.
         ``env`` may be a scenario id (one copy of it, as in ``__init__``): ``MAGAC.load(path, env="cover-3")``."""
-        return load_checked(super().load, cls.__name__, path, env=maybe_make_env(env), device=device,
-                            custom_objects=custom_objects, print_system_info=print_system_info,
+        return load_checked(super().load, cls.__name__, path, multi_agent=True, env=maybe_make_env(env),
+                            device=device, custom_objects=custom_objects, print_system_info=print_system_info,
                             force_reset=force_reset, **kwargs)
 
     @property
@@ -184,6 +190,27 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_agents": layout.num_agents}
         self.policy.set_agent_layout(layout.agent_classes)
 
+    def load_replay_buffer(self, path: str | os.PathLike[str] | io.BufferedIOBase,
+                           truncate_last_traj: bool = True) -> None:
+        """SB3's ``load_replay_buffer``, refusing a buffer that does not fit this model's env (another number
+        of copies or agents, other observation or action sizes) with the model's own buffer left in place;
+        SB3 would take it and fail at the first stored step."""
+        before = self.replay_buffer
+        super().load_replay_buffer(path, truncate_last_traj)
+        buf = self.replay_buffer
+        want = (self.n_envs // self.layout.num_agents, self.layout.num_agents, tuple(self.observation_space.shape),
+                get_action_dim(self.action_space))
+        got = ((buf.n_copies, buf.n_agents, tuple(buf.obs_shape), buf.action_dim)
+               if isinstance(buf, MultiAgentReplayBuffer) else None)
+        if got != want:
+            self.replay_buffer = before
+            what = ("a single-agent replay buffer" if got is None else
+                    f"a replay buffer of {got[0]} env copies x {got[1]} agents (obs {got[2]}, {got[3]} actions)")
+            raise ValueError(f"{path} holds {what}; this model's env has {want[0]} copies x {want[1]} agents "
+                             f"(obs {want[2]}, {want[3]} actions): load it into a model on the env it was saved "
+                             "with (the same n_envs and N; sb3-magac train -i: the run's --n-envs), or train on "
+                             "without it")
+
     def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
         """Count each episode once (every slot of a copy reports the same ``episode``)."""
         n = self.layout.num_agents
@@ -191,11 +218,18 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
 
 
 def load_checked(load: Callable[..., T], algo: str, path: str | os.PathLike[str] | io.BufferedIOBase,
-                 **kwargs: Any) -> T:
-    """``load(path, **kwargs)`` (an SB3 ``load``) after ``check_model_zip``, with what SB3 raises on a zip
-    that passed the check but does not fit (a damaged entry, another algorithm's weights) as one ``ValueError``."""
+                 multi_agent: bool = False, **kwargs: Any) -> T:
+    """``load(path, **kwargs)`` (an SB3 ``load``) after ``check_model_zip`` (a path) or ``check_model_data``
+    (an open file), with what SB3 raises on a zip that passed the check but does not fit (a damaged entry,
+    another algorithm's weights) as one ``ValueError``."""
     if isinstance(path, (str, os.PathLike)):
-        path = check_model_zip(Path(path), algo)
+        path = check_model_zip(Path(path), algo, multi_agent)
+    elif hasattr(path, "seek") and hasattr(path, "tell"):
+        start = path.tell()
+        try:
+            check_model_data(read_model_data(path, "the file object"), "the file object", algo, multi_agent)
+        finally:
+            path.seek(start)
     try:
         return load(path, **kwargs)
     except (zipfile.BadZipFile, EOFError, AssertionError, KeyError, RuntimeError) as err:
@@ -209,28 +243,51 @@ def load_checked(load: Callable[..., T], algo: str, path: str | os.PathLike[str]
                          "the observation size for another N), or load without env") from None
 
 
-def check_model_zip(path: Path, algo: str) -> Path:
-    """The model zip at ``path`` (or ``path`` + ``.zip``, as SB3's ``save`` names it), checked before loading.
+_FIX = "load another file or train again"
+
+
+def check_model_zip(path: Path, algo: str, multi_agent: bool = False) -> Path:
+    """The model zip at ``path`` (or ``path`` + ``.zip``, as SB3's ``save`` names it), checked before loading
+    (``check_model_data``).
 
     :raises FileNotFoundError: neither file exists.
-    :raises ValueError: not a zip with SB3's ``data`` entry, or saved by an algorithm other than ``algo``
-        (zips saved before the ``algo_class`` entry existed skip that check).
     """
     if not path.is_file():
         with_suffix = path.with_name(path.name + ".zip")
         if path.suffix == ".zip" or not with_suffix.is_file():
             raise FileNotFoundError(f"model file {path} not found; check the path (save() writes <name>.zip)")
         path = with_suffix
-    fix = "load another file or train again"
     if not zipfile.is_zipfile(path):
-        raise ValueError(f"{path} is not a model zip (corrupt, truncated or another format); {fix}")
-    try:
-        with zipfile.ZipFile(path) as archive:
-            data = json.loads(archive.read("data"))
-    except (zipfile.BadZipFile, KeyError, ValueError, EOFError) as err:
-        raise ValueError(f"{path} is not a complete model zip ({type(err).__name__}: {err}); {fix}") from None
-    saved = data.get("algo_class") if isinstance(data, dict) else None
-    if isinstance(saved, str) and saved != algo:
-        raise ValueError(f"{path} holds a {saved} model, not a {algo} one: load it with {saved}.load "
-                         f"(sb3-magac: --algo {saved.lower()})")
+        raise ValueError(f"{path} is not a model zip (corrupt, truncated or another format); {_FIX}")
+    check_model_data(read_model_data(path, str(path)), str(path), algo, multi_agent)
     return path
+
+
+def read_model_data(source: Path | io.BufferedIOBase, name: str) -> Any:
+    """The JSON ``data`` entry of an SB3 model zip (a path or an open binary file)."""
+    try:
+        with zipfile.ZipFile(source) as archive:
+            return json.loads(archive.read("data"))
+    except (zipfile.BadZipFile, KeyError, ValueError, EOFError) as err:
+        raise ValueError(f"{name} is not a complete model zip ({type(err).__name__}: {err}); {_FIX}") from None
+
+
+def check_model_data(data: Any, name: str, algo: str, multi_agent: bool) -> None:
+    """Refuse a zip saved by an algorithm other than ``algo`` (its ``algo_class`` entry; zips saved before that
+    entry existed skip this), and, for a multi-agent ``algo``, a single-agent SB3 zip (no agent ``layout``).
+
+    :raises ValueError: naming the algorithm that saved it and how to load it.
+    """
+    data = data if isinstance(data, dict) else {}
+    saved = data.get("algo_class")
+    if isinstance(saved, str) and saved != algo:
+        raise ValueError(f"{name} holds a {saved} model, not a {algo} one: load it with {saved}.load "
+                         f"(sb3-magac: --algo {saved.lower()})")
+    if multi_agent and "layout" not in data:
+        policy = data.get("policy_class")
+        module = str(policy.get("__module__", "")) if isinstance(policy, dict) else ""
+        sb3 = re.fullmatch(r"stable_baselines3\.(\w+)\.policies", module)
+        how = (f"load it with stable_baselines3's {sb3[1].upper()}.load (sb3-magac: --algo {sb3[1]})" if sb3
+               else "load it with the class that saved it")
+        raise ValueError(f"{name} holds a single-agent model (policy from {module or 'an unknown module'}, no "
+                         f"agent layout), not a {algo} one: {how}")

@@ -113,5 +113,6 @@ class AgentLayoutMixin:
             return obs
         if obs.shape[0] % self.n_agents:
             raise ValueError(f"{obs.shape[0]} observations are not a whole number of groups of "
-                             f"{self.n_agents} agents; pass (n_envs * N, D) or (N, D)")
+                             f"{self.n_agents} agents: the policy acts on every agent's observation at once; "
+                             "pass (N, D) for one env copy or (n_envs * N, D), slots env-major")
         return obs.reshape(-1, self.n_agents, obs.shape[-1])

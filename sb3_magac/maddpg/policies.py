@@ -170,8 +170,9 @@ class MADDPGPolicy(BasePolicy):
             return obs
         n = len(self.agent_classes)
         if obs.shape[0] % n:
-            raise ValueError(f"{obs.shape[0]} observations are not a whole number of groups of {n} agents; "
-                             "pass (n_envs * N, D) or (N, D)")
+            raise ValueError(f"{obs.shape[0]} observations are not a whole number of groups of {n} agents: "
+                             "the policy acts on every agent's observation at once; pass (N, D) for one env copy "
+                             "or (n_envs * N, D), slots env-major")
         return obs.reshape(-1, n, obs.shape[-1])
 
     def frozen_critic(self) -> contextlib.AbstractContextManager[None]:
