@@ -280,6 +280,8 @@ def test_zoo_values_are_checked_before_a_run() -> None:
     for policy_kwargs in ({"hidden_dim": 0}, {"net_arch": [64, "wide"]}):  # network sizes, where they are built
         with pytest.raises(ValueError, match="layer sizes must be whole numbers >= 1, got .*: check policy_kwargs"):
             MAGAC("GraphPolicy", "cover-3", policy_kwargs=policy_kwargs)
+    with pytest.raises(ValueError, match="unknown aggregation 'foo'"):  # even where no graph layer would use it
+        MAGAC("GraphPolicy", "cover-3", policy_kwargs={"n_graph_layers": 0, "aggregation": "foo"})
 
 
 def test_the_cli_says_its_warning_in_one_line(tmp_path: Path) -> None:

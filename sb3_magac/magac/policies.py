@@ -15,7 +15,15 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
-from ..common.graph import GraphLayer, PerCriticEncoder, RawObservations, StateEncoder, critic_inputs, mlp
+from ..common.graph import (
+    AGGREGATIONS,
+    GraphLayer,
+    PerCriticEncoder,
+    RawObservations,
+    StateEncoder,
+    critic_inputs,
+    mlp,
+)
 from ..common.sac import AgentLayoutMixin, frozen
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
@@ -182,6 +190,9 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         self.class_obs_dims = list(class_obs_dims or [obs_dim])
         if max(self.class_obs_dims) > obs_dim:
             raise ValueError(f"class_obs_dims {self.class_obs_dims} exceed the observation size {obs_dim}")
+        for name, how in (("aggregation", aggregation), ("critic_aggregation", critic_aggregation)):
+            if how is not None and how not in AGGREGATIONS:  # also when no graph layer would use it
+                raise ValueError(f"unknown {name} {how!r}; use one of {AGGREGATIONS}")
         self.hidden_dim, self.n_graph_layers, self.aggregation = hidden_dim, n_graph_layers, aggregation
         self.net_arch, self.activation_fn, self.encoder_mode = list(net_arch), activation_fn, encoder_mode
         self.n_critics, self.critic_graph_layers, self.encoder_init = n_critics, critic_graph_layers, encoder_init
