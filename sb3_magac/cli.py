@@ -98,7 +98,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--save-freq", type=int, default=-1, help="checkpoint every F agent-steps")
     train.add_argument("--save-replay-buffer", action="store_true")
     train.add_argument("-params", "--hyperparams", nargs="+", metavar="KEY:VALUE", help="override zoo keys")
-    train.add_argument("-tb", "--tensorboard-log", help="tensorboard folder (default: the run folder)")
+    train.add_argument("-tb", "--tensorboard-log",
+                       help="a tensorboard folder shared by runs: <DIR>/<env>/<algo>_<i> (default: the run folder)")
     train.add_argument("--no-tensorboard", action="store_true")
     train.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                        help="progress bar (default: when stdout is a terminal)")

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import torch as th
 
-from .common.evaluation import confidence_interval, episode_scores
+from .common.evaluation import confidence_interval, episode_scores, score_text
 from .experiment import RandomAgent, TrainSpec, fit_to_env, score, train_run
 from .hyperparams import algo_class, parse_overrides
 from .plotting import plot_monitor
@@ -70,7 +70,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     res = train_run(spec)
     line = f"model: {res['model']}"
     if "score" in res:
-        line += f"  score: {res['score']:.2f} ± {res['score_ci']:.2f} (95% CI, {res['n_episodes']} episodes)"
+        line += f"  score: {score_text(res['score'], res['score_ci'], res['n_episodes'])}"
     print(f"{line}  time: {res['wall_time_s']:.0f} s", flush=True)
     return 0
 
@@ -155,8 +155,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             env.close()
     else:
         scores = score(model, args.env, args.n_episodes, deterministic=args.deterministic, **env_kwargs)
-    print(f"{args.algo} {path} on {args.env}: score {scores.mean():.2f} ± {confidence_interval(scores):.2f} "
-          f"(95% CI, {len(scores)} episodes, {'deterministic' if args.deterministic else 'stochastic'})", flush=True)
+    kind = "deterministic" if args.deterministic else "stochastic"
+    print(f"{args.algo} {path} on {args.env}: score "
+          f"{score_text(float(scores.mean()), confidence_interval(scores), len(scores), kind)}", flush=True)
     return 0
 
 

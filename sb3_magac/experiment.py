@@ -251,7 +251,8 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
     t0, stop = time.time(), None
     try:
         model.learn(n_timesteps, callback=CallbackList(callbacks), progress_bar=spec.progress_bar,
-                    reset_num_timesteps=spec.trained_agent is None, tb_log_name="tensorboard")
+                    reset_num_timesteps=spec.trained_agent is None,
+                    tb_log_name=spec.algo if spec.tensorboard_log else "tensorboard")  # -tb DIR: DIR/<env>/<algo>_<i>
     except KeyboardInterrupt as err:  # Ctrl-C, or kill under the CLI (a ``Stopped``, which keeps its signal)
         stop = err
     finally:  # Ctrl-C, kill or an error: the model trained so far is saved, never a half-written zip

@@ -317,6 +317,11 @@ def test_confidence_interval_over_few_seeds_uses_students_t() -> None:
     many = np.random.default_rng(0).normal(size=1000)
     assert abs(confidence_interval(many) - 1.96 * many.std(ddof=1) / np.sqrt(1000)) < 1e-9
     assert np.isnan(confidence_interval(np.array([1.0])))
+    from sb3_magac.common.evaluation import score_text  # what the commands print: no "± nan" for one episode
+
+    assert score_text(-95.514, 1.3249, 200) == "-95.51 ± 1.32 (95% CI, 200 episodes)"
+    assert score_text(-95.5, float("nan"), 1, "stochastic") == ("-95.50 (1 episode, stochastic: no CI, score more "
+                                                                "with --n-episodes)")
 
 
 def test_checkpoint_time_record_missing_or_corrupt_counts_as_zero(tmp_path: Path) -> None:

@@ -54,6 +54,14 @@ def confidence_interval(x: np.ndarray) -> float:
     return float(t_quantile(len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
 
 
+def score_text(mean: float, ci: float, n_episodes: int, extra: str = "") -> str:
+    """``-95.51 ± 1.32 (95% CI, 200 episodes)``, the way every command prints a score; one episode has no CI."""
+    extra = f", {extra}" if extra else ""
+    if n_episodes < 2:
+        return f"{mean:.2f} ({n_episodes} episode{extra}: no CI, score more with --n-episodes)"
+    return f"{mean:.2f} ± {ci:.2f} (95% CI, {n_episodes} episodes{extra})"
+
+
 class ScoreLogCallback(BaseCallback):
     """Writes a ``monitor.csv`` of training episodes (``r`` score, ``l`` length, ``t`` seconds, env steps)."""
 
