@@ -241,7 +241,32 @@ def check_run_settings(study: Any, spec: BenchmarkSpec) -> None:
         raise ValueError(f"study {spec.study_name!r} at {queue_url(spec)} was queued with other run settings "
                          f"({'; '.join(diff)}): give this command the queue's flags (--budget, --env-kwargs, "
                          "--eval-episodes, --curve-evals, --curve-episodes, --checkpoints, --transfer, -params), or "
-                         "queue a new grid under another --study-name or -f")
+                         "put a new grid in another -f (run folders are <-f>/<algo>/<env>_<seed + 1>, whatever the "
+                         "--study-name)")
+
+
+FOLDER_SETTINGS = "benchmark_settings.json"
+
+
+def check_folder_settings(spec: BenchmarkSpec) -> None:
+    """The run folders under ``spec.log_folder`` belong to one set of run settings, whatever the queue: the
+    first benchmark there records them in ``benchmark_settings.json``, a later one with others (a new
+    ``--study-name`` or a fresh queue with another budget) is refused, so it never takes or resumes a run of
+    another variant as its own."""
+    path = Path(spec.log_folder) / FOLDER_SETTINGS
+    mine = run_settings(spec)
+    if not path.is_file():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+        tmp.write_text(json.dumps(mine, indent=1) + "\n")
+        os.replace(tmp, path)
+        return
+    had = {**SETTING_DEFAULTS, **json.loads(path.read_text())}
+    diff = [f"{k}: there {had.get(k)!r}, here {mine[k]!r}" for k in mine if had.get(k) != mine[k]]
+    if diff:
+        raise ValueError(f"the runs under {spec.log_folder} were made with other run settings ({'; '.join(diff)}, "
+                         f"{path}): give this command their flags, or put a variant in another -f (run folders do "
+                         "not depend on --study-name)")
 
 
 def requeue_dead(study: Any) -> None:
@@ -376,11 +401,12 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
         out: dict[str, Any] = {"storage": queue_url(spec), "added": 0, "resumed_first": [], "worked": Worked(0, 0, 0),
                                "failed_workers": 0}
         out["table"], out["csv"], out["figures"] = write_tables(spec, found)
-        if spec.transfer:
-            out["transfer"], out["transfer_csv"] = write_transfer(spec)
+        if spec.transfer and (written := write_transfer(spec)) is not None:
+            out["transfer"], out["transfer_csv"] = written
         return out
     storage, study = open_queue(spec)
     check_run_settings(study, spec)
+    check_folder_settings(spec)
     added = 0 if worker_only else enqueue(study, spec)
     ahead = [] if worker_only else resume_first(study, spec)
     children = [subprocess.Popen(worker_argv) for _ in range(workers - 1)] if worker_argv else []
@@ -398,6 +424,6 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
            "failed_workers": sum(c.returncode != 0 for c in children)}
     if not worker_only and workers > 0:  # queue-only leaves the tables of the runs so far as they are
         out["table"], out["csv"], out["figures"] = write_tables(spec)
-        if spec.transfer:
-            out["transfer"], out["transfer_csv"] = write_transfer(spec)
+        if spec.transfer and (written := write_transfer(spec)) is not None:
+            out["transfer"], out["transfer_csv"] = written
     return out

@@ -210,6 +210,20 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def worker_args(argv: list[str]) -> list[str]:
+    """A ``benchmark --workers K`` command's arguments for its K - 1 child workers: less ``--workers K`` (or
+    ``--workers=K``), plus ``--worker``, so a child never starts children of its own."""
+    out, skip = [], False
+    for arg in argv:
+        if skip or arg.startswith("--workers="):
+            skip = False
+            continue
+        skip = arg == "--workers"
+        if not skip:
+            out.append(arg)
+    return [*out, "--worker"]
+
+
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """The grid of algorithms x env ids x seeds, from a shared queue; then Table 2 and the figures."""
     from .benchmark import BenchmarkSpec, benchmark, open_queue, transfer_spec, withdraw
@@ -235,11 +249,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         return 0
     worker_argv = None
     if args.workers > 1:
-        argv = list(sys.argv[1:])
-        i = argv.index("--workers") if "--workers" in argv else -1
-        if i >= 0:
-            del argv[i:i + 2]
-        worker_argv = [sys.executable, "-m", "sb3_magac", *argv, "--worker"]
+        worker_argv = [sys.executable, "-m", "sb3_magac", *worker_args(sys.argv[1:])]
     res = benchmark(spec, args.workers, args.worker, worker_argv, args.report)
     if res["resumed_first"]:
         print(f"benchmark: {len(res['resumed_first'])} runs with a checkpoint queued ahead of the rest: "
@@ -255,6 +265,9 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     if "transfer" in res:
         print(Path(res["transfer"]).read_text(), end="")
         print(f"transfer: {res['transfer']}, {res['transfer_csv']}")
+    if res["failed_workers"]:
+        print(f"benchmark: {res['failed_workers']} of its worker processes exited with an error or a stop (see "
+              "above); re-running the command goes on with their runs", file=sys.stderr)
     return 1 if res["failed_workers"] or worked.failed else 0
 
 

@@ -116,6 +116,8 @@ def resolve_config(algo: str, env_id: str, params: dict[str, Any], env_kwargs: d
     if env_kwargs:
         config = merge(config, {"env_kwargs": env_kwargs})
     config = check_entry(algo, config, f"zoo/{algo}.yml[{key}] with overrides")
+    zoo, kwargs = split_entry(algo, config)  # policy_kwargs keys too, before a run, a trial or a queue exists
+    _check_policy_kwargs(algo_class(algo)[0], zoo["policy"], kwargs.get("policy_kwargs") or {})
     if (why := unread_reward_kwargs(algo, config)) is not None:
         warnings.warn(f"{algo} on {env_id}: {why} (as it stands the run learns what it would learn without "
                       "these env_kwargs)", UserWarning, stacklevel=2)

@@ -88,13 +88,15 @@ def collect(log_folders: Path | list[Path], env_id: str, algos: list[str] | None
     from .runs import run_dirs
 
     folders = [Path(f) for f in (log_folders if isinstance(log_folders, list) else [log_folders])]
+    names = [f.name for f in folders]
+    labels = {f: f.name if names.count(f.name) == 1 else str(f) for f in folders}  # a shared name: the path
     out: dict[str, list[Run]] = {}
     for folder in folders:
         names = algos or (sorted(p.name for p in folder.iterdir() if p.is_dir()) if folder.is_dir() else [])
         for algo in names:
             runs = join_continued([r for _, p in run_dirs(folder, algo, env_id) if (r := load_run(p)) is not None])
             if runs:
-                out[f"{folder.name}/{algo}" if len(folders) > 1 else algo] = runs
+                out[f"{labels[folder]}/{algo}" if len(folders) > 1 else algo] = runs
     log_folder = ", ".join(str(f) for f in folders)
     if not out:
         raise FileNotFoundError(f"no finished runs for {env_id} under {log_folder}"

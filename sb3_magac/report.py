@@ -116,9 +116,10 @@ def _over_seeds(runs: list[tuple[float, float]]) -> tuple[float, float]:
     return round(float(means.mean()), 2), round(float(ci), 2)
 
 
-def write_transfer(spec: BenchmarkSpec) -> tuple[Path, Path]:
+def write_transfer(spec: BenchmarkSpec) -> tuple[Path, Path] | None:
     """The transfer table: each source model (trained at N=3), untouched, on every target N, beside MAGAC
-    trained at that N; mean over seeds, 95% CI over seeds (over episodes for one seed)."""
+    trained at that N; mean over seeds, 95% CI over seeds (over episodes for one seed). None, and the files
+    left as they are, when the grid has no source env (a narrower ``--envs``)."""
     rows = []
     for source, targets in TRANSFER.items():
         if source not in spec.envs:
@@ -135,10 +136,12 @@ def write_transfer(spec: BenchmarkSpec) -> tuple[Path, Path]:
             (m_mean, m_ci), (t_mean, t_ci) = _over_seeds(moved), _over_seeds(trained)
             rows.append({"source": source, "target": target, "transferred": m_mean, "transferred_ci95": m_ci,
                          "trained_at_target": t_mean, "trained_ci95": t_ci, "seeds": len(models)})
+    if not rows:
+        return None
     folder = Path(spec.log_folder)
     md, csv_path = folder / "transfer.md", folder / "transfer.csv"
     with csv_path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["source"])
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
     lines = ["| trained on | run on | transferred (no training at N) | MAGAC trained at N | seeds |",

@@ -200,8 +200,8 @@ def write_report(study: Any, study_dir: Path, algo: str, env_id: str, command: s
 
 def check_study_settings(study: Any, storage: str, settings: dict[str, Any]) -> None:
     """One study, one search: the first ``tune`` records its fixed settings (``-n``, ``-params``,
-    ``--env-kwargs``, ``--n-evaluations``); a later one with others is refused, so trials of different budgets
-    are never ranked together."""
+    ``--env-kwargs``, ``--n-evaluations``, ``--eval-episodes``); a later one with others is refused, so
+    trials of different budgets are never ranked together."""
     had = study.user_attrs.get("settings")
     if had is None:
         study.set_user_attr("settings", settings)
@@ -209,8 +209,8 @@ def check_study_settings(study: Any, storage: str, settings: dict[str, Any]) -> 
     if had != settings:
         diff = next((k, had.get(k), settings.get(k)) for k in settings if had.get(k) != settings.get(k))
         raise ValueError(f"study {study.study_name!r} at {storage} was run with other settings ({diff[0]}: there "
-                         f"{diff[1]}, here {diff[2]}): give this command the study's -n, -params, --env-kwargs and "
-                         "--n-evaluations, or start another study (--study-name)")
+                         f"{diff[1]}, here {diff[2]}): give this command the study's -n, -params, --env-kwargs, "
+                         "--n-evaluations and --eval-episodes, or start another study (--study-name)")
 
 
 def tune(spec: TrainSpec, n_trials: int, storage: str | None = None, study_name: str | None = None,
@@ -227,7 +227,7 @@ def tune(spec: TrainSpec, n_trials: int, storage: str | None = None, study_name:
     study_name = study_name or f"{spec.algo}-{spec.env_id}"
     study = make_study(storage, study_name, sampler, pruner, n_startup_trials, n_evaluations, sampler_seed)
     check_study_settings(study, storage, {"params": spec.params, "env_kwargs": spec.env_kwargs,
-                                          "n_evaluations": n_evaluations})
+                                          "n_evaluations": n_evaluations, "eval_episodes": spec.eval_episodes})
     study_dir = Path(spec.log_folder) / spec.algo / f"tune_{study_name}"
     study_dir.mkdir(parents=True, exist_ok=True)
 

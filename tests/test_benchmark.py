@@ -128,9 +128,21 @@ def test_a_worker_with_other_run_settings_than_the_queue_is_refused(tmp_path: Pa
         out = bench(tmp_path, "--algos", *ALGOS, "--worker", *flags)
         assert out.returncode == 2, (out.stdout, out.stderr)
         assert "was queued with other run settings" in out.stderr and says in out.stderr, out.stderr
-        assert "another --study-name" in out.stderr
+        assert "put a new grid in another -f" in out.stderr
     assert sorted(t.state.name for t in _trials(tmp_path)) == ["WAITING"] * 4  # nothing taken, nothing run
     assert not list((tmp_path / "bm").glob("*/cover-3_*"))
+    # a new queue for the same folder with other settings would take its run folders as its own: refused too
+    other = bench(tmp_path, "--algos", *ALGOS, "--budget", "20", "--workers", "0", "--study-name", "variant")
+    assert other.returncode == 2 and "the runs under bm were made with other run settings" in other.stderr, other.stderr
+    assert "episodes: there 12, here 20" in other.stderr and "another -f" in other.stderr
+
+
+def test_worker_children_never_start_workers_of_their_own() -> None:
+    from sb3_magac.commands import worker_args
+
+    for spelled in (["--workers", "2"], ["--workers=2"]):
+        assert worker_args(["benchmark", *spelled, "--budget", "4", "-f", "b"]) == [
+            "benchmark", "--budget", "4", "-f", "b", "--worker"]
 
 
 def test_params_override_every_run_and_belong_to_the_queues_run_settings(tmp_path: Path) -> None:
@@ -138,6 +150,8 @@ def test_params_override_every_run_and_belong_to_the_queues_run_settings(tmp_pat
     config.yml, and a queue made with other overrides refuses the command."""
     bad = bench(tmp_path, "--algos", "magac", "sac", "--budget", "12", "-params", "dual_critic:true")
     assert bad.returncode == 2 and "unknown key 'dual_critic' for sac" in bad.stderr, bad.stderr  # MAGAC's, not SAC's
+    wide = bench(tmp_path, "--algos", "magac", "sac", "--budget", "12", "-params", "policy_kwargs:{hidden_dim: 64}")
+    assert wide.returncode == 2 and "unknown policy_kwargs key 'hidden_dim' for SACPolicy" in wide.stderr, wide.stderr
     own = bench(tmp_path, "--algos", "magac", "--budget", "12", "-params", "n_timesteps:900")
     assert own.returncode == 2 and "use --budget" in own.stderr, own.stderr
     assert not (tmp_path / "bm").exists()  # nothing queued, no folder
@@ -383,6 +397,25 @@ def test_the_figures_use_the_tables_runs_only(tmp_path: Path) -> None:
     md, _, pngs = write_tables(spec)
     assert "| cover-3 | magac | -80.00 | ± 1.00 (episodes) | 1 |" in md.read_text()
     assert [p.name for p in pngs] == ["cover-3_curves.png"] and pngs[0].read_bytes()[:4] == b"\x89PNG"
+
+
+def test_plot_labels_folders_of_one_name_by_their_paths(tmp_path: Path) -> None:
+    from sb3_magac.plotting import collect
+
+    fake_run(tmp_path / "a" / "logs" / "magac" / "cover-3_1", -80.0)
+    fake_run(tmp_path / "b" / "logs" / "magac" / "cover-3_1", -90.0)
+    both = collect([tmp_path / "a" / "logs", tmp_path / "b" / "logs"], "cover-3")
+    assert {k: [r.final for r in v] for k, v in both.items()} == {f"{tmp_path}/a/logs/magac": [-80.0],
+                                                                  f"{tmp_path}/b/logs/magac": [-90.0]}
+
+
+def test_a_transfer_report_without_a_source_env_keeps_the_transfer_table(tmp_path: Path) -> None:
+    from sb3_magac.benchmark import BenchmarkSpec
+    from sb3_magac.report import write_transfer
+
+    (tmp_path / "transfer.md").write_text("the table of the whole transfer grid\n")
+    assert write_transfer(BenchmarkSpec(algos=("magac",), envs=("cover-5",), seeds=(0,), log_folder=tmp_path)) is None
+    assert (tmp_path / "transfer.md").read_text() == "the table of the whole transfer grid\n"
 
 
 def test_report_without_finished_runs_is_an_error_that_keeps_the_tables(tmp_path: Path, capsys) -> None:

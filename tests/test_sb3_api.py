@@ -115,7 +115,7 @@ def test_replay_buffer_is_joint_and_saves(tmp_path) -> None:
         np.testing.assert_array_equal(getattr(other.replay_buffer, key), getattr(buf, key))
     other.learn(60)  # and it trains from the loaded buffer
     # a buffer of another layout (1 copy, or cover-4) is refused at load, and the model's own buffer stays
-    for wrong, says in ((model_on(n_envs=1), "2 env copies x 3 agents .* has 1 copies x 3 agents"),
+    for wrong, says in ((model_on(n_envs=1), "2 env copies x 3 agents .* has 1 env copy x 3 agents"),
                         (model_on("cover-4"), "x 3 agents \\(obs \\(18,\\).*x 4 agents \\(obs \\(24,\\)")):
         own = wrong.replay_buffer
         with pytest.raises(ValueError, match=says):

@@ -205,8 +205,8 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         if got != want:
             self.replay_buffer = before
             what = ("a single-agent replay buffer" if got is None else
-                    f"a replay buffer of {got[0]} env copies x {got[1]} agents (obs {got[2]}, {got[3]} actions)")
-            raise ValueError(f"{path} holds {what}; this model's env has {want[0]} copies x {want[1]} agents "
+                    f"a replay buffer of {copies(got[0])} x {got[1]} agents (obs {got[2]}, {got[3]} actions)")
+            raise ValueError(f"{path} holds {what}; this model's env has {copies(want[0])} x {want[1]} agents "
                              f"(obs {want[2]}, {want[3]} actions): load it into a model on the env it was saved "
                              "with (the same n_envs and N; sb3-magac train -i: the run's --n-envs), or train on "
                              "without it")
@@ -215,6 +215,11 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         """Count each episode once (every slot of a copy reports the same ``episode``)."""
         n = self.layout.num_agents
         super()._update_info_buffer(infos[::n], None if dones is None else dones[::n])
+
+
+def copies(n: int) -> str:
+    """``1 env copy`` / ``2 env copies``."""
+    return f"{n} env cop{'y' if n == 1 else 'ies'}"
 
 
 def load_checked(load: Callable[..., T], algo: str, path: str | os.PathLike[str] | io.BufferedIOBase,
