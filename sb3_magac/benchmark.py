@@ -399,7 +399,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
                 f"{' '.join(map(str, spec.seeds))}) under {spec.log_folder}; the tables there are left as they "
                 "are: check -f/--log-folder, --algos, --envs and --seeds, or drop --report to queue and run them")
         out: dict[str, Any] = {"storage": queue_url(spec), "added": 0, "resumed_first": [], "worked": Worked(0, 0, 0),
-                               "failed_workers": 0}
+                               "failed_workers": 0, "queued_total": None}
         out["table"], out["csv"], out["figures"] = write_tables(spec, found)
         if spec.transfer and (written := write_transfer(spec)) is not None:
             out["transfer"], out["transfer_csv"] = written
@@ -421,7 +421,8 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
         for child in children:
             child.wait()
     out = {"storage": storage, "added": added, "resumed_first": ahead, "worked": worked,
-           "failed_workers": sum(c.returncode != 0 for c in children)}
+           "failed_workers": sum(c.returncode != 0 for c in children),
+           "queued_total": len(study.get_trials(deepcopy=False))}
     if not worker_only and workers > 0:  # queue-only leaves the tables of the runs so far as they are
         out["table"], out["csv"], out["figures"] = write_tables(spec)
         if spec.transfer and (written := write_transfer(spec)) is not None:

@@ -255,10 +255,14 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         print(f"benchmark: {len(res['resumed_first'])} runs with a checkpoint queued ahead of the rest: "
               + ", ".join(res["resumed_first"]))
     worked = res["worked"]
-    print(f"benchmark on {res['storage']}: {res['added']} runs queued now, {worked.trained} trained by this worker"
-          + (f", {worked.found} found finished" if worked.found else "")
-          + (f", {worked.failed} failed (see above; re-running the command queues them again)"
-             if worked.failed else ""))
+    if not args.report:  # --report opens no queue
+        print(f"benchmark on {res['storage']}: {res['added']} runs queued now, {worked.trained} trained by this "
+              "worker" + (f", {worked.found} found finished" if worked.found else "")
+              + (f", {worked.failed} failed (see above; re-running the command queues them again)"
+                 if worked.failed else ""))
+    if args.worker and not res["queued_total"]:
+        print(f"benchmark: the queue {spec.study_name!r} at {res['storage']} has never had a run: check -f, "
+              "--storage and --study-name (a grid is queued by benchmark without --worker)", file=sys.stderr)
     if "table" in res:
         print(Path(res["table"]).read_text(), end="")
         print(f"table:   {res['table']}, {res['csv']}\nfigures: {', '.join(str(p) for p in res['figures'])}")

@@ -130,6 +130,7 @@ def make_study(storage_url: str, study_name: str, sampler: str = "tpe", pruner: 
         raise ValueError(f"unknown sampler {sampler!r}; use one of {', '.join(samplers)}")
     if pruner not in pruners:
         raise ValueError(f"unknown pruner {pruner!r}; use one of {', '.join(pruners)}")
+    optuna.logging.set_verbosity(optuna.logging.WARNING)  # no "A new study created ..." lines in every process
     return optuna.create_study(study_name=study_name, storage=open_storage(storage_url, heartbeat),
                                sampler=samplers[sampler](),
                                pruner=pruners[pruner](), direction="maximize", load_if_exists=True)

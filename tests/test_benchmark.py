@@ -399,6 +399,23 @@ def test_the_figures_use_the_tables_runs_only(tmp_path: Path) -> None:
     assert [p.name for p in pngs] == ["cover-3_curves.png"] and pngs[0].read_bytes()[:4] == b"\x89PNG"
 
 
+def test_a_resumed_run_drops_the_monitor_rows_past_its_checkpoint(tmp_path: Path) -> None:
+    """After ``kill -9`` a run resumes from its last checkpoint and plays those episodes again: monitor.csv
+    keeps one row per episode."""
+    from sb3_magac import MAGAC
+    from sb3_magac.common.evaluation import ScoreLogCallback
+
+    monitor = tmp_path / "monitor.csv"
+    monitor.write_text("r,l,t,env_steps\n-90,25,1.0,25\n-80,25,2.0,50\n-70,25,3.0,75\n")
+    model = MAGAC("GraphPolicy", "cover-3", policy_kwargs={"hidden_dim": 16, "net_arch": [16]})
+    model.num_timesteps = 50 * 3  # the checkpoint: 50 env steps of 3 agents
+    callback = ScoreLogCallback(monitor)
+    callback.init_callback(model)
+    callback.on_training_start({}, {})
+    callback.on_training_end()
+    assert monitor.read_text().splitlines() == ["r,l,t,env_steps", "-90,25,1.0,25", "-80,25,2.0,50"]
+
+
 def test_plot_labels_folders_of_one_name_by_their_paths(tmp_path: Path) -> None:
     from sb3_magac.plotting import collect
 

@@ -73,6 +73,15 @@ class ScoreLogCallback(BaseCallback):
     def _on_training_start(self) -> None:
         self.t0 = time.time()
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        if self.path.exists():  # resumed: drop the episodes past the checkpoint, which training now replays
+            now = self.model.num_timesteps // int(self.training_env.num_agents)
+            with self.path.open(newline="") as f:
+                rows = list(csv.DictReader(f))
+            if any(float(r["env_steps"]) > now for r in rows):
+                with self.path.open("w", newline="") as f:
+                    writer = csv.DictWriter(f, fieldnames=["r", "l", "t", "env_steps"])
+                    writer.writeheader()
+                    writer.writerows(r for r in rows if float(r["env_steps"]) <= now)
         self._file = self.path.open("a" if self.path.exists() else "w", newline="")
         self._writer = csv.DictWriter(self._file, fieldnames=["r", "l", "t", "env_steps"])
         if self._file.tell() == 0:
