@@ -736,6 +736,16 @@ def test_unknown_env_id() -> None:
     assert parse_env_id("cover-1").fixed == {"N": 1}
 
 
+def test_unseeded_copies_are_not_alike() -> None:
+    """Without a seed each copy draws its own world (a check of the env kwargs must not seed them alike)."""
+    venv = make_vec_env("cover-3", n_envs=2)
+    try:
+        obs = venv.reset()
+        assert not np.allclose(obs[:3], obs[3:])
+    finally:
+        venv.close()
+
+
 def test_unknown_kwarg() -> None:
     with pytest.raises(ValueError, match="unknown kwarg") as err:
         make_vec_env("cover-3", bogus=1)

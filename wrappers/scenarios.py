@@ -278,8 +278,7 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
     if any(shaping.values()):
         split = functools.partial(spec.split, **{k: float(v) for k, v in shaping.items()})
     try:
-        env = _env_module(spec).parallel_env(**kwargs)
-        env.reset(seed=0)  # mpe2 checks some values only when it builds the world
+        env = _env_module(spec).parallel_env(**kwargs)  # (no probe reset: it would seed every unseeded copy alike)
     except (TypeError, ValueError, AssertionError, IndexError) as err:
         given = ", ".join(f"{k}={v!r}" for k, v in env_kwargs.items()) or "none"
         why = f"{type(err).__name__}: {err or 'a failed check'}"
