@@ -36,7 +36,7 @@ from typing import Any, NamedTuple
 
 from .experiment import TrainSpec, train_run
 from .hyperparams import ZooError, algo_class
-from .runs import checkpoints
+from .runs import atomic_write, checkpoints
 from .stopping import held
 from .tuning import _optuna, default_storage, heartbeat_api, make_study
 
@@ -225,6 +225,13 @@ def run_settings(spec: BenchmarkSpec) -> dict[str, Any]:
     return json.loads(json.dumps({k: getattr(spec, k) for k in RUN_SETTINGS}))
 
 
+def settings_diff(stored: dict[str, Any], mine: dict[str, Any], where: str) -> list[str]:
+    """``key: <where> <stored>, here <mine>`` for each run setting that differs (a setting added since the
+    settings were stored counts as its ``SETTING_DEFAULTS`` value)."""
+    stored = {**SETTING_DEFAULTS, **stored}
+    return [f"{k}: {where} {stored.get(k)!r}, here {mine[k]!r}" for k in mine if stored.get(k) != mine[k]]
+
+
 def check_run_settings(study: Any, spec: BenchmarkSpec) -> None:
     """Store ``spec``'s run settings with a queue that has none; refuse a ``spec`` whose settings differ.
 
@@ -235,9 +242,7 @@ def check_run_settings(study: Any, spec: BenchmarkSpec) -> None:
     if queued is None:
         study.set_user_attr("run_settings", mine)
         return
-    queued = {**SETTING_DEFAULTS, **queued}
-    diff = [f"{k}: queued {queued.get(k)!r}, here {mine[k]!r}" for k in mine if queued.get(k) != mine[k]]
-    if diff:
+    if diff := settings_diff(queued, mine, "queued"):
         raise ValueError(f"study {spec.study_name!r} at {queue_url(spec)} was queued with other run settings "
                          f"({'; '.join(diff)}): give this command the queue's flags (--budget, --env-kwargs, "
                          "--eval-episodes, --curve-evals, --curve-episodes, --checkpoints, --transfer, -params), or "
@@ -256,14 +261,9 @@ def check_folder_settings(spec: BenchmarkSpec) -> None:
     path = Path(spec.log_folder) / FOLDER_SETTINGS
     mine = run_settings(spec)
     if not path.is_file():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-        tmp.write_text(json.dumps(mine, indent=1) + "\n")
-        os.replace(tmp, path)
+        atomic_write(path, lambda p: p.write_text(json.dumps(mine, indent=1) + "\n"))
         return
-    had = {**SETTING_DEFAULTS, **json.loads(path.read_text())}
-    diff = [f"{k}: there {had.get(k)!r}, here {mine[k]!r}" for k in mine if had.get(k) != mine[k]]
-    if diff:
+    if diff := settings_diff(json.loads(path.read_text()), mine, "there"):
         raise ValueError(f"the runs under {spec.log_folder} were made with other run settings ({'; '.join(diff)}, "
                          f"{path}): give this command their flags, or put a variant in another -f (run folders do "
                          "not depend on --study-name)")

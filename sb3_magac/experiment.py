@@ -115,12 +115,19 @@ def resolve_config(algo: str, env_id: str, params: dict[str, Any], env_kwargs: d
     config = merge(entry, params)
     if env_kwargs:
         config = merge(config, {"env_kwargs": env_kwargs})
-    config = check_entry(algo, config, f"zoo/{algo}.yml[{key}] with overrides")
-    zoo, kwargs = split_entry(algo, config)  # policy_kwargs keys too, before a run, a trial or a queue exists
-    _check_policy_kwargs(algo_class(algo)[0], zoo["policy"], kwargs.get("policy_kwargs") or {})
+    config = check_config(algo, config, f"zoo/{algo}.yml[{key}] with overrides")
     if (why := unread_reward_kwargs(algo, config)) is not None:
         warnings.warn(f"{algo} on {env_id}: {why} (as it stands the run learns what it would learn without "
                       "these env_kwargs)", UserWarning, stacklevel=2)
+    return config
+
+
+def check_config(algo: str, config: dict[str, Any], where: str) -> dict[str, Any]:
+    """``check_entry`` and then the policy_kwargs keys against the policy class, so a bad key fails before
+    a run, a trial or a queue exists; the config."""
+    config = check_entry(algo, config, where)
+    zoo, kwargs = split_entry(algo, config)
+    _check_policy_kwargs(algo_class(algo)[0], zoo["policy"], kwargs.get("policy_kwargs") or {})
     return config
 
 
@@ -175,7 +182,6 @@ def build(spec: TrainSpec, config: dict[str, Any]) -> tuple[BaseAlgorithm, Any]:
     cls, _ = algo_class(spec.algo)
     zoo, kwargs = split_entry(spec.algo, config)
     kwargs = _policy_kwargs(kwargs)
-    _check_policy_kwargs(cls, zoo["policy"], kwargs.get("policy_kwargs", {}))
     env = make_vec_env(spec.env_id, n_envs=zoo.get("n_envs", 1), seed=spec.seed, **zoo.get("env_kwargs", {}))
     try:
         if spec.trained_agent is not None:
@@ -212,7 +218,7 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
     if spec.trained_agent is not None:  # continue: the run's own config (when beside the zip) plus overrides
         previous = Path(spec.trained_agent).with_name("config.yml")
         if previous.is_file():
-            config = check_entry(spec.algo, merge(yaml.safe_load(previous.read_text()), spec.params), str(previous))
+            config = check_config(spec.algo, merge(yaml.safe_load(previous.read_text()), spec.params), str(previous))
     model, env = build(spec, config)  # bad input fails here, before a run folder exists
     run_dir = run_dir or new_run_dir(spec.log_folder, spec.algo, spec.env_id)
     model.tensorboard_log = _tensorboard(spec, run_dir)
@@ -241,7 +247,7 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
     final = run_dir / f"{spec.env_id}.zip"
     n_timesteps = int(config.get("n_timesteps", 100_000))
     copies = int(config.get("n_envs", 1))
-    starts = int(config.get("learning_starts", getattr(model, "learning_starts", 0)))
+    starts = model.learning_starts
     if spec.trained_agent is None and n_timesteps <= starts:
         warnings.warn(f"{spec.algo} on {spec.env_id}: the budget, {n_timesteps} agent-steps, is not past "
                       f"learning_starts ({starts}): no gradient step will be taken (lower it, e.g. -params "
