@@ -12,7 +12,17 @@ import sys
 import warnings
 from pathlib import Path
 
-from .commands import CliError, cmd_benchmark, cmd_demo, cmd_evaluate, cmd_plot, cmd_record, cmd_train, cmd_tune
+from .commands import (
+    BENCHMARK_ALGOS,
+    CliError,
+    cmd_benchmark,
+    cmd_demo,
+    cmd_evaluate,
+    cmd_plot,
+    cmd_record,
+    cmd_train,
+    cmd_tune,
+)
 from .hyperparams import ZooError
 from .stopping import Stopped, exit_status, stop_signals
 
@@ -127,7 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="one or more logs folders")
     plot.add_argument("--env", default="cover-3")
     plot.add_argument("--algo", nargs="+", help="algorithms to show (default: all found)")
-    plot.add_argument("-o", "--output", help="the PNG (default: <log_folder>/<env>_curves.png); .md/.csv beside")
+    plot.add_argument("-o", "--output", help="the PNG (default: <log_folder>/<env>_plot.png); .md/.csv beside")
     plot.add_argument("--random-episodes", type=int, default=100, help="episodes for the random line (0: none)")
     plot.set_defaults(func=cmd_plot)
 
@@ -151,7 +161,8 @@ def build_parser() -> argparse.ArgumentParser:
     tune.set_defaults(func=cmd_tune)
 
     bench = sub.add_parser("benchmark", help="algorithms x envs x seeds from a shared queue; Table 2 and figures")
-    bench.add_argument("--algos", nargs="+", default=["magac", "magac-dd", "masac", "maac", "maddpg", "sac"])
+    bench.add_argument("--algos", nargs="+",
+                       help=f"algorithms (default: {' '.join(BENCHMARK_ALGOS)}; with --transfer: magac)")
     bench.add_argument("--envs", nargs="+", help="env ids (default: cover-3 formation-3 tag-3v1)")
     bench.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     bench.add_argument("--budget", type=_budget, default="paper", help="'paper' (5000 episodes) or episodes")

@@ -23,6 +23,7 @@ from .runs import EVAL_SEED, atomic_write, find_run_dir, load_model, model_path
 
 # the fastest-learning cover-3 setting measured (docs/results.md), as in tests/test_learning.py; applied on top
 # of the zoo's cover-3 entry (mappings merge key by key), so the critic keys pin the fast H=64 mean critic
+BENCHMARK_ALGOS = ["magac", "magac-dd", "masac", "maac", "maddpg", "sac"]
 DEMO_PARAMS = {"gamma": 0.95, "global_reward": "reward", "n_envs": 1,
                "policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64], "n_graph_layers": 0, "encoder_mode": "critic",
                                  "critic_aggregation": "mean", "critic_graph_layers": 1}}
@@ -176,7 +177,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
     folders = [Path(f) for f in args.log_folder]
     per_algo = collect(folders, args.env, [a.lower() for a in args.algo] if args.algo else None)
-    out = Path(args.output) if args.output else folders[0] / f"{args.env}_curves.png"
+    # not <env>_curves.png: that is the benchmark's figure of the same folder, with its own table beside
+    out = Path(args.output) if args.output else folders[0] / f"{args.env}_plot.png"
     lines = {}
     if args.random_episodes > 0:
         from .wrappers import make_vec_env
@@ -230,7 +232,11 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
 
     _threads(args.threads)
     envs = args.envs or ["cover-3", "formation-3", "tag-3v1"]
-    spec = BenchmarkSpec(algos=[a.lower() for a in args.algos], envs=envs, seeds=args.seeds,
+    algos = [a.lower() for a in args.algos or BENCHMARK_ALGOS]
+    if args.transfer and args.algos and algos != ["magac"]:
+        raise CliError(f"--transfer trains and transfers MAGAC only (no baseline runs at another N than it was "
+                       f"trained on); drop --algos {' '.join(args.algos)}, or benchmark them without --transfer")
+    spec = BenchmarkSpec(algos=algos, envs=envs, seeds=args.seeds,
                          episodes=args.budget, log_folder=Path(args.log_folder), eval_episodes=args.eval_episodes,
                          curve_evals=args.curve_evals, curve_episodes=args.curve_episodes,
                          checkpoints=args.checkpoints, storage=args.storage, study_name=args.study_name,

@@ -144,6 +144,17 @@ def test_plot_writes_png_and_table(trained: Path) -> None:
     assert rows[0].startswith("env_id,algo,seeds,score,ci95") and rows[1].startswith("cover-3,magac,1,")
 
 
+def test_plot_by_default_leaves_a_benchmark_figure_alone(trained: Path) -> None:
+    figure = trained / "logs" / "cover-3_curves.png"  # where benchmark -f logs puts its cover-3 figure
+    figure.write_bytes(b"the benchmark's figure")
+    res = cli("plot", "--env", "cover-3", "--random-episodes", "0", cwd=trained)
+    assert res.returncode == 0, res.stderr
+    assert figure.read_bytes() == b"the benchmark's figure"
+    assert (trained / "logs" / "cover-3_plot.png").read_bytes()[:4] == b"\x89PNG"
+    assert "| magac |" in (trained / "logs" / "cover-3_plot.md").read_text()
+    figure.unlink()
+
+
 def test_train_continues_from_a_zip(trained: Path) -> None:
     res = cli("train", "--env", "cover-3", "-i", "logs/magac/cover-3_1/cover-3.zip", "-n", "1500", "--eval-freq",
               "1500", "--eval-episodes", "5", "--final-episodes", "5", "--no-progress", cwd=trained)
@@ -337,6 +348,7 @@ def test_magac_dd_entries_are_magacs_plus_the_dual_critic() -> None:
     (["train", "-params", "train_freq:[1, episode]"], "training every N episodes needs a VecEnv of one slot"),
     (["tune", "--env", "cover3", "-n", "10"], "unknown env id 'cover3'"),
     (["benchmark", "--algos", "magac", "--envs", "cover3", "--budget", "1", "-f", "logs"], "unknown env id 'cover3'"),
+    (["benchmark", "--transfer", "--algos", "sac", "-f", "logs"], "--transfer trains and transfers MAGAC only"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path: Path, args: list[str], message: str) -> None:
     (tmp_path / "bad.zip").write_bytes(b"not a zip")
