@@ -352,7 +352,6 @@ def work(spec: BenchmarkSpec, study: Any, poll: float = 5.0) -> Worked:
             raise
 
     states = optuna.trial.TrialState
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
     while spec.max_runs is None or trained < spec.max_runs:
         requeue_dead(study)
         waiting = study.get_trials(deepcopy=False, states=(states.WAITING,))

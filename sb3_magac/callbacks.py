@@ -103,7 +103,12 @@ class EvalScoreCallback(BaseCallback):
 class CheckpointCallback(BaseCallback):
     """``rl_model_<T>_steps.zip`` every ``save_freq`` agent-steps, written atomically (SB3's writes in place),
     with ``rl_model_<T>_steps.time.json``: the training seconds up to it, ``wall_offset`` (the seconds
-    behind the checkpoint this run resumed from) included."""
+    behind the checkpoint this run resumed from) included.
+
+    A checkpoint falls due in ``on_step`` but is written at the start of the next rollout (or at the end of
+    training): SB3 calls ``on_step`` before it stores the step's transition and before the gradient steps
+    of the rollout, so a checkpoint written there would resume with one vector step fewer in its buffer
+    and one round of updates fewer than the run it came from had at ``T``."""
 
     def __init__(self, save_freq: int, run_dir: Path, save_replay_buffer: bool = False,
                  keep: int | None = None, wall_offset: float = 0.0) -> None:
@@ -111,18 +116,27 @@ class CheckpointCallback(BaseCallback):
         self.run_dir, self.save_replay_buffer, self.keep = Path(run_dir), save_replay_buffer, keep
         self.every = Every(int(save_freq))
         self.wall_offset, self.t0 = wall_offset, time.time()
+        self.due = False
 
     def _on_training_start(self) -> None:
         self.t0 = time.time()
 
     def _on_step(self) -> bool:
-        if self.every(self.num_timesteps):
-            self.save()
+        self.due = self.due or self.every(self.num_timesteps)
         return True
+
+    def _on_rollout_start(self) -> None:
+        if self.due:  # the previous rollout is stored and trained on
+            self.save()
+
+    def _on_training_end(self) -> None:
+        if self.due:
+            self.save()
 
     def save(self) -> Path:
         """Write the checkpoint of now (zip, replay buffer, time record; a stop signal waits until all
         three are complete), then drop the ones past ``keep``."""
+        self.due = False
         with held():
             path = atomic_save(self.model, self.run_dir / f"rl_model_{self.model.num_timesteps}_steps.zip")
             if self.save_replay_buffer:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import logging
 import os
 import time
 import warnings
@@ -29,11 +30,27 @@ from .hyperparams import ZooError, algo_class, dump_entry
 from .wrappers import make_vec_env
 
 
+class _NoStopTraceback(logging.Filter):
+    """optuna logs a failed trial with its traceback. For a stopped worker (Ctrl-C, kill) and for a user
+    error (a ``ValueError``, which ``tune`` and ``benchmark`` have said in one line) that is forty lines of
+    noise: keep optuna's one-line warning and drop the traceback. Other errors keep it (a bug's trace)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.exc_info and isinstance(record.exc_info[1], (KeyboardInterrupt, ValueError)):
+            record.exc_info, record.exc_text = None, None
+        return True
+
+
 def _optuna() -> Any:
+    """optuna, its INFO lines off (no "A new study created ..." in every process) and a stop's traceback too."""
     try:
         import optuna
     except ImportError:
         raise ImportError("tune needs optuna: pip install 'sb3-magac[tune]'") from None
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    optimize = logging.getLogger("optuna.study._optimize")  # where optuna logs a failed trial
+    if not any(isinstance(f, _NoStopTraceback) for f in optimize.filters):
+        optimize.addFilter(_NoStopTraceback())
     return optuna
 
 
@@ -130,7 +147,6 @@ def make_study(storage_url: str, study_name: str, sampler: str = "tpe", pruner: 
         raise ValueError(f"unknown sampler {sampler!r}; use one of {', '.join(samplers)}")
     if pruner not in pruners:
         raise ValueError(f"unknown pruner {pruner!r}; use one of {', '.join(pruners)}")
-    optuna.logging.set_verbosity(optuna.logging.WARNING)  # no "A new study created ..." lines in every process
     return optuna.create_study(study_name=study_name, storage=open_storage(storage_url, heartbeat),
                                sampler=samplers[sampler](),
                                pruner=pruners[pruner](), direction="maximize", load_if_exists=True)
@@ -219,11 +235,10 @@ def tune(spec: TrainSpec, n_trials: int, storage: str | None = None, study_name:
          n_startup_trials: int = 5, timeout: float | None = None, sampler_seed: int | None = None,
          command: str = "sb3-magac tune") -> dict[str, Any]:
     """Run ``n_trials`` trials in this process (``n_jobs`` threads) on the shared study; report it."""
-    optuna = _optuna()
+    _optuna()  # optuna installed, quiet (before any study)
     algo_class(spec.algo)
     config = resolve_config(spec.algo, spec.env_id, spec.params, spec.env_kwargs)  # bad keys fail before any trial
     make_vec_env(spec.env_id, **config.get("env_kwargs", {})).close()  # so does an unknown env id or env kwarg
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = storage or default_storage(spec.log_folder)
     study_name = study_name or f"{spec.algo}-{spec.env_id}"
     study = make_study(storage, study_name, sampler, pruner, n_startup_trials, n_evaluations, sampler_seed)

@@ -277,6 +277,7 @@ def test_a_stopped_benchmark_saves_its_runs_at_the_stop_and_queues_them_again(tm
     proc.send_signal(signal.SIGTERM)  # the parent only, not its process group
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 143, err
+    assert "Traceback" not in err, err  # optuna's one-line warning of the stopped trial, not its traceback
     stopped_at = []
     for run, n in zip(runs, seen):
         ckpt = sorted(run.glob("rl_model_*_steps.zip"))

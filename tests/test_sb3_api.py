@@ -169,3 +169,26 @@ def test_per_agent_samples_draw_a_step_for_each_agent() -> None:
             for key in ("actions", "next_observations", "individual_rewards", "team_rewards"):
                 np.testing.assert_array_equal(getattr(batch, key)[b, j].numpy(), getattr(buf, key)[t, c, j])
     assert (steps != steps[:, :1]).any(axis=1).mean() > 0.9  # joint rows would hold one step each
+
+
+def test_a_checkpoint_is_the_run_as_it_stood_at_its_step(tmp_path) -> None:
+    """Our ``CheckpointCallback`` (``train``'s, with the buffer): the checkpoint at T of a longer run holds the
+    buffer, update count and weights of a run trained to exactly T. SB3 calls ``on_step`` before it stores
+    the step's transition and trains on it, so a checkpoint written there resumes one step and one round
+    of updates behind."""
+    from sb3_magac.callbacks import CheckpointCallback as Checkpoints
+    from sb3_magac.runs import replay_buffer_beside
+
+    longer = model_on()
+    longer.learn(240, callback=Checkpoints(120, tmp_path, save_replay_buffer=True))
+    checkpoint = tmp_path / "rl_model_120_steps.zip"
+    resumed = MAGAC.load(checkpoint, env=make_vec_env("cover-3", n_envs=2, seed=0))
+    resumed.load_replay_buffer(replay_buffer_beside(checkpoint))
+    exact = model_on()
+    exact.learn(120)
+    assert resumed.num_timesteps == exact.num_timesteps == 120
+    assert resumed.replay_buffer.size() == exact.replay_buffer.size() == 120 // exact.n_envs
+    assert resumed._n_updates == exact._n_updates > 0
+    for (name, mine), theirs in zip(resumed.policy.state_dict().items(), exact.policy.state_dict().values()):
+        th.testing.assert_close(mine, theirs, msg=name)
+    assert (tmp_path / "rl_model_240_steps.zip").is_file()  # the one due at the last step, at training's end
