@@ -6,6 +6,7 @@ command line turns into one line on stderr and exit code 2."""
 from __future__ import annotations
 
 import argparse
+import os
 import shlex
 import sys
 import time
@@ -139,6 +140,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     algo_class(args.algo)
     path = _resolve_model(args)
     env_kwargs = _env_kwargs(args, path)
+    if args.render and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
+                                                                 or os.environ.get("WAYLAND_DISPLAY")):
+        raise CliError("--render opens a window and this session has no display (DISPLAY is not set); record "
+                       "the episodes instead: --record run.gif (or sb3-magac record-video)")
     model = load_model(args.algo.lower(), path, device=args.device)
     if args.record:
         out = _record(model, args, env_kwargs, Path(args.record))

@@ -21,7 +21,9 @@ from sb3_magac.hyperparams import ALGOS, hyperparams_for, load_zoo, merge, unrea
 from sb3_magac.provenance import checkout_commit, checkout_diff, installed_commit
 
 SCRIPT = Path(sys.executable).with_name("sb3-magac")
-ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONUNBUFFERED": "1"}
+# headless, as CI is, on any machine: no window opens, and --render says it needs a display
+ENV = {**{k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")},
+       "SDL_VIDEODRIVER": "dummy", "PYTHONUNBUFFERED": "1"}
 # a few thousand agent-steps with a small net: seconds, not minutes
 FAST = ["-params", "learning_starts:300", "policy_kwargs:{hidden_dim: 32, net_arch: [32, 32]}"]
 
@@ -349,6 +351,7 @@ def test_magac_dd_entries_are_magacs_plus_the_dual_critic() -> None:
     (["tune", "--env", "cover3", "-n", "10"], "unknown env id 'cover3'"),
     (["benchmark", "--algos", "magac", "--envs", "cover3", "--budget", "1", "-f", "logs"], "unknown env id 'cover3'"),
     (["benchmark", "--transfer", "--algos", "sac", "-f", "logs"], "--transfer trains and transfers MAGAC only"),
+    (["enjoy", "--model", "bad.zip", "--render"], "--render opens a window and this session has no display"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path: Path, args: list[str], message: str) -> None:
     (tmp_path / "bad.zip").write_bytes(b"not a zip")
