@@ -192,3 +192,75 @@ def test_a_checkpoint_is_the_run_as_it_stood_at_its_step(tmp_path) -> None:
     for (name, mine), theirs in zip(resumed.policy.state_dict().items(), exact.policy.state_dict().values()):
         th.testing.assert_close(mine, theirs, msg=name)
     assert (tmp_path / "rl_model_240_steps.zip").is_file()  # the one due at the last step, at training's end
+
+
+@pytest.mark.parametrize("name", ["MAGAC", "MASAC", "MAAC", "MADDPG"])
+def test_predict_takes_float64_and_lists(name: str) -> None:
+    import sb3_magac
+
+    algo = getattr(sb3_magac, name)
+    policy = {"MAGAC": "GraphPolicy", "MASAC": "MlpPolicy", "MAAC": "MlpPolicy", "MADDPG": "MlpPolicy"}[name]
+    model = algo(policy, "cover-3", seed=0, learning_starts=10)
+    obs = model.env.reset()
+    want, _ = model.predict(obs, deterministic=True)
+    for given in (obs.astype(np.float64), obs.tolist()):  # SB3's SAC takes both
+        got, _ = model.predict(given, deterministic=True)
+        np.testing.assert_allclose(got, want, atol=1e-6)
+
+
+def test_wrong_setups_are_refused_with_the_fix() -> None:
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    with pytest.raises(TypeError, match="does not support VecNormalize.*without it"):
+        MAGAC("GraphPolicy", VecNormalize(make_vec_env("cover-3")))
+    model = model_on()
+    with pytest.raises(TypeError, match="does not support VecNormalize"):
+        model.set_env(VecNormalize(make_vec_env("cover-3", n_envs=2)))
+    with pytest.raises(ValueError, match=r"SB3 trains every N episodes only on a VecEnv of one slot.*\(25, 'step'\)"):
+        MAGAC("GraphPolicy", "cover-3", train_freq=(1, "episode"))
+    with pytest.raises(ValueError, match="initial temperature must be > 0"):
+        MAGAC("GraphPolicy", "cover-3", ent_coef="auto_-1")
+    # a model for N=3 given 6 agents would act as if on two copies of three: scoring it is refused
+    kw = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}
+    small = MAGAC("GraphPolicy", make_vec_env("cover-3", **kw), policy_kwargs=dict(SMALL))
+    with pytest.raises(ValueError, match="acts for 3 agents and the env has 6: model.set_env"):
+        episode_scores(small, make_vec_env("cover-6", **kw), 2)
+
+
+def test_logs_and_gradient_steps_count_env_episodes_and_joint_transitions() -> None:
+    """SB3 counts slots: with N agents ``time/episodes`` was N times the env episodes, ``log_interval`` fired
+    up to N times an episode, and ``gradient_steps=-1`` made an update per slot instead of per transition."""
+    from stable_baselines3.common.logger import KVWriter, Logger
+
+    class Rows(KVWriter):
+        def __init__(self) -> None:
+            self.rows: list[tuple[int, int]] = []
+
+        def write(self, key_values, key_excluded, step: int = 0) -> None:  # type: ignore[no-untyped-def]
+            self.rows.append((step, key_values["time/episodes"]))
+
+    rows = Rows()
+    model = model_on(n_envs=1, gradient_steps=-1)  # 3 slots: one copy of cover-3
+    model.set_logger(Logger(None, [rows]))
+    model.learn(6 * 25 * 3, log_interval=2)  # 6 env episodes
+    assert rows.rows == [(2 * 75, 2), (4 * 75, 4), (6 * 75, 6)]
+    model = model_on(n_envs=2, gradient_steps=-1)  # 6 slots
+    model.learn(120)  # 20 vector steps; the 10 after learning_starts (60 agent-steps) train
+    assert model._n_updates == 10 * 2  # one per env copy's transition
+
+
+def test_save_over_a_good_zip_is_atomic(tmp_path, monkeypatch) -> None:
+    import stable_baselines3.common.base_class as base
+
+    model = model_on()
+    model.save(tmp_path / "m")  # no suffix: m.zip, as SB3 names it
+    good = (tmp_path / "m.zip").read_bytes()
+
+    def interrupted(save_path, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
+        save_path.write(b"half a zip")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(base, "save_to_zip_file", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        model.save(tmp_path / "m.zip")
+    assert (tmp_path / "m.zip").read_bytes() == good and sorted(p.name for p in tmp_path.iterdir()) == ["m.zip"]

@@ -24,6 +24,10 @@ def episode_scores(model: BaseAlgorithm | Any, env: VecEnv, n_episodes: int, det
     episodes do not bias the mean.
     """
     n = int(env.num_agents)
+    ours = getattr(model, "num_agents", n)  # a model sized for another N would read the slots grouped wrongly
+    if ours != n:
+        raise ValueError(f"the model acts for {ours} agents and the env has {n}: model.set_env(env) first (or "
+                         f"load(path, env=env)); it regroups the slots by {ours} otherwise")
     copies = env.num_envs // n
     per_copy = -(-n_episodes // copies)
     done_counts, scores = np.zeros(copies, dtype=int), []

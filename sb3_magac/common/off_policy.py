@@ -23,7 +23,7 @@ from gymnasium import spaces
 from pettingzoo.utils.env import AECEnv, ParallelEnv
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.preprocessing import get_action_dim
-from stable_baselines3.common.type_aliases import GymEnv
+from stable_baselines3.common.type_aliases import GymEnv, RolloutReturn, TrainFrequencyUnit
 from stable_baselines3.common.utils import check_for_correct_spaces
 from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 
@@ -91,6 +91,16 @@ def maybe_make_env(env: Any, verbose: int = 0) -> Any:
     return env
 
 
+def refuse_vec_normalize(env: Any, algo: str) -> None:
+    """SB3 keeps raw observations in the buffer and scales them as it samples with the ``VecNormalize``; the
+    joint buffer cannot (its team and individual rewards come from infos, which ``VecNormalize`` never
+    sees), so training would read raw observations and acting scaled ones. Refused instead, with the fix."""
+    if unwrap_vec_normalize(env) is not None:
+        raise TypeError(f"{algo} does not support VecNormalize: the joint replay buffer would train on raw "
+                        "observations while the policy acts on normalized ones; pass the MultiAgentVecEnv "
+                        "without it (the particle worlds' observations are already of order 1)")
+
+
 def check_box_actions(env: Any, algo: str) -> None:
     """Every algorithm here acts in a continuous ``Box``: anything else is a ``TypeError`` with the fix
     (SB3's own check is a bare assertion)."""
@@ -122,6 +132,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
                              "it): pass a MultiAgentVecEnv, a scenario id such as 'cover-3' or a PettingZoo "
                              f"ParallelEnv; to use a saved model without env: {self.algo_class}.load(path)")
         if env is not None:
+            refuse_vec_normalize(env, self.algo_class)
             self.layout = AgentLayout.of(env)
             check_box_actions(env, self.algo_class)
             policy_kwargs.setdefault("class_obs_dims", list(self.layout.class_obs_dims))
@@ -148,6 +159,57 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
     def num_agents(self) -> int:
         return self.layout.num_agents
 
+    def predict(self, observation: Any, state: tuple[np.ndarray, ...] | None = None,
+                episode_start: np.ndarray | None = None,
+                deterministic: bool = False) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """SB3's ``predict``; observations of another number type (float64, a list of floats) are cast to the
+        networks' float32 first, as SB3's own policies do."""
+        return super().predict(np.asarray(observation, dtype=np.float32), state, episode_start, deterministic)
+
+    def save(self, path: str | os.PathLike[str] | io.BufferedIOBase, exclude: Any = None,
+             include: Any = None) -> None:
+        """SB3's ``save``, to a temporary name beside ``path`` and renamed over it: an interrupted save
+        never leaves a truncated zip where a good one was (``.zip`` is added when ``path`` has no suffix)."""
+        if not isinstance(path, (str, os.PathLike)):
+            return super().save(path, exclude, include)
+        final = Path(path) if Path(path).suffix else Path(path).with_suffix(".zip")
+        final.parent.mkdir(parents=True, exist_ok=True)
+        tmp = final.with_name(f".{final.name}.tmp{os.getpid()}")
+        try:
+            with tmp.open("wb") as file:
+                super().save(file, exclude, include)
+            os.replace(tmp, final)
+        finally:
+            tmp.unlink(missing_ok=True)
+        return None
+
+    def learn(self: SelfMultiAgentAlgorithm, total_timesteps: int, callback: Any = None, log_interval: int = 4,
+              tb_log_name: str = "run", reset_num_timesteps: bool = True,
+              progress_bar: bool = False) -> SelfMultiAgentAlgorithm:
+        """SB3's ``learn``; ``log_interval`` counts env episodes (SB3 counts slots: N per env episode)."""
+        self._log_every = log_interval
+        return super().learn(total_timesteps, callback, 1, tb_log_name, reset_num_timesteps, progress_bar)
+
+    def dump_logs(self) -> None:
+        """SB3's log dump, once every ``log_interval`` env episodes, with ``time/episodes`` in env episodes.
+        SB3 calls it as each slot's episode ends (``_episode_num`` counts slots), with ``log_interval=1``."""
+        n, slots = self.layout.num_agents, self._episode_num
+        every = getattr(self, "_log_every", None) or 1
+        if slots % n or (slots // n) % every:
+            return
+        self._episode_num = slots // n
+        try:
+            super().dump_logs()
+        finally:
+            self._episode_num = slots
+
+    def collect_rollouts(self, *args: Any, **kwargs: Any) -> RolloutReturn:
+        """SB3's rollout, its counts in joint transitions and env episodes: ``gradient_steps=-1`` makes one
+        update per (step, env copy) transition, as SB3 makes one per transition of a single-agent VecEnv."""
+        rollout = super().collect_rollouts(*args, **kwargs)
+        n = self.layout.num_agents
+        return rollout._replace(episode_timesteps=rollout.episode_timesteps // n, n_episodes=rollout.n_episodes // n)
+
     def _check_layout(self, layout: AgentLayout) -> None:
         ours = list(self.policy_kwargs.get("class_obs_dims", layout.class_obs_dims))
         if list(layout.class_obs_dims) != ours:
@@ -162,6 +224,11 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         self.replay_buffer_class = MultiAgentReplayBuffer
         self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_agents": self.layout.num_agents}
         super()._setup_model()
+        if self.train_freq.unit == TrainFrequencyUnit.EPISODE and self.n_envs > 1:
+            raise ValueError(f"train_freq {tuple(self.train_freq)}: SB3 trains every N episodes only on a VecEnv "
+                             f"of one slot, and this one has {self.n_envs} (a slot per agent and env copy); give "
+                             f"steps instead: train_freq=({25 * self.train_freq.frequency}, 'step') is "
+                             f"{self.train_freq.frequency} episode(s) of the particle worlds")
         self.policy.set_agent_layout(self.layout.agent_classes)
 
     def set_env(self, env: GymEnv | str, force_reset: bool = True) -> None:
@@ -171,6 +238,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         The replay buffer is rebuilt (empty) when its shape no longer fits, with a warning.
         """
         env = maybe_make_env(env, self.verbose)
+        refuse_vec_normalize(env, self.algo_class)
         layout = AgentLayout.of(env)
         self._check_layout(layout)
         env = self._wrap_env(env, self.verbose)

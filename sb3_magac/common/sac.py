@@ -37,6 +37,9 @@ class EntropyCoefMixin:
             if not self.ent_coef.startswith("auto"):
                 raise ValueError(f"ent_coef must be a float, 'auto' or 'auto_<init>', got {self.ent_coef!r}")
             init = float(self.ent_coef.split("_")[1]) if "_" in self.ent_coef else 1.0
+            if not init > 0:
+                raise ValueError(f"ent_coef {self.ent_coef!r}: the initial temperature must be > 0 (it is learned "
+                                 "as its log), e.g. 'auto_0.1'")
             device = self.device  # type: ignore[attr-defined]
             self.log_ent_coef = th.log(th.full((1,), init, device=device)).requires_grad_(True)
             self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.lr_schedule(1))  # type: ignore
@@ -114,5 +117,6 @@ class AgentLayoutMixin:
         if obs.shape[0] % self.n_agents:
             raise ValueError(f"{obs.shape[0]} observations are not a whole number of groups of "
                              f"{self.n_agents} agents: the policy acts on every agent's observation at once; "
-                             "pass (N, D) for one env copy or (n_envs * N, D), slots env-major")
+                             "pass (N, D) for one env copy or (n_envs * N, D), slots env-major; for an env "
+                             "of another N, model.set_env(env) first (or load(path, env=env))")
         return obs.reshape(-1, self.n_agents, obs.shape[-1])
