@@ -220,6 +220,18 @@ def test_wrong_setups_are_refused_with_the_fix() -> None:
         MAGAC("GraphPolicy", "cover-3", train_freq=(1, "episode"))
     with pytest.raises(ValueError, match="initial temperature must be > 0"):
         MAGAC("GraphPolicy", "cover-3", ent_coef="auto_-1")
+    with pytest.raises(ValueError, match="batch_size must be a whole number of joint samples >= 1, got 0"):
+        MAGAC("GraphPolicy", "cover-3", batch_size=0)
+    with pytest.raises(ValueError, match="MAGAC has no policy 'MlpPolicy'; use one of 'GraphPolicy'"):
+        MAGAC("MlpPolicy", "cover-3")
+    import importlib
+
+    from sb3_magac.wrappers import MultiAgentVecEnv, mpe2_module
+
+    spread = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}")  # v3 in mpe2 1.1, v4 in 1.2
+    shared = spread.parallel_env(N=3, continuous_actions=True)
+    with pytest.raises(ValueError, match="the same env object for 2 copies; give a function that builds a new"):
+        MultiAgentVecEnv(lambda: shared, n_envs=2)
     # a model for N=3 given 6 agents would act as if on two copies of three: scoring it is refused
     kw = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}
     small = MAGAC("GraphPolicy", make_vec_env("cover-3", **kw), policy_kwargs=dict(SMALL))

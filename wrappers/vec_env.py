@@ -125,6 +125,10 @@ class _CopyGroup:
                  first_env: ParallelEnv | None = None) -> None:
         envs = [first_env] if first_env is not None else []
         envs += [env_fn() for _ in range(n_copies - len(envs))]
+        if len({id(env) for env in envs}) < len(envs):  # one env stepped as several copies: each step N times
+            raise ValueError(f"env_fn returned the same env object for {len(envs)} copies; give a function "
+                             "that builds a new env at each call, e.g. lambda: simple_spread_v4.parallel_env("
+                             "N=3, continuous_actions=True)")
         self.copies = [_Copy(env, agent_names, obs_dim) for env in envs]
         self.n_agents = len(agent_names)
         self._actions: np.ndarray | None = None

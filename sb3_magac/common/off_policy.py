@@ -22,6 +22,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo.utils.env import AECEnv, ParallelEnv
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv, RolloutReturn, TrainFrequencyUnit
 from stable_baselines3.common.utils import check_for_correct_spaces
@@ -138,6 +139,9 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
             policy_kwargs.setdefault("class_obs_dims", list(self.layout.class_obs_dims))
             if self.sized_for_n:
                 policy_kwargs.setdefault("n_agents", self.layout.num_agents)
+        batch_size = kwargs.get("batch_size", 256)
+        if isinstance(batch_size, bool) or not isinstance(batch_size, int | np.integer) or batch_size < 1:
+            raise ValueError(f"batch_size must be a whole number of joint samples >= 1, got {batch_size!r}")
         super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, support_multi_env=True,
                          monitor_wrapper=False, supported_action_spaces=(spaces.Box,),
                          replay_buffer_class=MultiAgentReplayBuffer, **kwargs)
@@ -154,6 +158,12 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         return load_checked(super().load, cls.__name__, path, multi_agent=True, env=maybe_make_env(env),
                             device=device, custom_objects=custom_objects, print_system_info=print_system_info,
                             force_reset=force_reset, **kwargs)
+
+    def _get_policy_from_name(self, policy_name: str) -> type[BasePolicy]:
+        if policy_name not in self.policy_aliases:
+            raise ValueError(f"{type(self).__name__} has no policy {policy_name!r}; use one of "
+                             f"{', '.join(repr(p) for p in self.policy_aliases)} (or a policy class)")
+        return self.policy_aliases[policy_name]
 
     @property
     def num_agents(self) -> int:
