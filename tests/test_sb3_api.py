@@ -216,7 +216,8 @@ def test_wrong_setups_are_refused_with_the_fix() -> None:
     model = model_on()
     with pytest.raises(TypeError, match="does not support VecNormalize"):
         model.set_env(VecNormalize(make_vec_env("cover-3", n_envs=2)))
-    with pytest.raises(ValueError, match=r"SB3 trains every N episodes only on a VecEnv of one slot.*\(25, 'step'\)"):
+    with pytest.raises(ValueError, match=r"train_freq \(1, 'episode'\): SB3 trains every N episodes only on a "
+                                         r"VecEnv of one slot.*\(25, 'step'\)"):
         MAGAC("GraphPolicy", "cover-3", train_freq=(1, "episode"))
     with pytest.raises(ValueError, match="initial temperature must be > 0"):
         MAGAC("GraphPolicy", "cover-3", ent_coef="auto_-1")

@@ -235,10 +235,10 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_agents": self.layout.num_agents}
         super()._setup_model()
         if self.train_freq.unit == TrainFrequencyUnit.EPISODE and self.n_envs > 1:
-            raise ValueError(f"train_freq {tuple(self.train_freq)}: SB3 trains every N episodes only on a VecEnv "
-                             f"of one slot, and this one has {self.n_envs} (a slot per agent and env copy); give "
-                             f"steps instead: train_freq=({25 * self.train_freq.frequency}, 'step') is "
-                             f"{self.train_freq.frequency} episode(s) of the particle worlds")
+            k = self.train_freq.frequency
+            raise ValueError(f"train_freq ({k}, 'episode'): SB3 trains every N episodes only on a VecEnv of one "
+                             f"slot, and this one has {self.n_envs} (a slot per agent and env copy); give steps "
+                             f"instead: train_freq=({25 * k}, 'step') is {k} episode(s) of the particle worlds")
         self.policy.set_agent_layout(self.layout.agent_classes)
 
     def set_env(self, env: GymEnv | str, force_reset: bool = True) -> None:
