@@ -93,8 +93,7 @@ SAMPLERS: dict[str, Callable[[Any], dict[str, Any]]] = {
 
 
 def default_storage(log_folder: Path) -> str:
-    """The embedded default: ``sqlite:///<log_folder>/tune.db``."""
-    Path(log_folder).mkdir(parents=True, exist_ok=True)
+    """The embedded default: ``sqlite:///<log_folder>/tune.db`` (the folder is made when it is opened)."""
     return f"sqlite:///{Path(log_folder).resolve() / 'tune.db'}"
 
 
@@ -113,6 +112,8 @@ def open_storage(url: str, heartbeat: int = 30, retries: int = 5) -> Any:
     Two processes creating the tables of a new database at once can collide; creation is retried.
     """
     optuna = _optuna()
+    if url.startswith("sqlite:///"):  # a file beside the runs: its folder may not exist yet
+        Path(url.removeprefix("sqlite:///")).parent.mkdir(parents=True, exist_ok=True)
     engine_kwargs = {"connect_args": {"timeout": 60}} if url.startswith("sqlite") else {"pool_pre_ping": True}
     for attempt in range(retries):
         try:
@@ -152,14 +153,20 @@ def make_study(storage_url: str, study_name: str, sampler: str = "tpe", pruner: 
                                pruner=pruners[pruner](), direction="maximize", load_if_exists=True)
 
 
+def sampler_of(algo: str) -> Callable[[Any], dict[str, Any]]:
+    """The hyperparameter sampler of ``algo``, or a ``ZooError`` naming the algorithms that have one."""
+    sample = SAMPLERS.get(algo)
+    if sample is None:
+        raise ZooError(f"no tuning sampler for {algo!r}; algorithms with one: {', '.join(SAMPLERS)}")
+    return sample
+
+
 def objective(spec: TrainSpec, n_evaluations: int, study_dir: Path,
               command: str = "sb3-magac tune") -> Callable[[Any], float]:
     """The trial function: sample, train with evaluations reported to the pruner, return the last score.
     Each trial records its config and the ``command`` that ran it (``best.yml`` names the best one's)."""
     optuna = _optuna()
-    sample = SAMPLERS.get(spec.algo)
-    if sample is None:
-        raise ZooError(f"no tuning sampler for {spec.algo!r}; algorithms with one: {', '.join(SAMPLERS)}")
+    sample = sampler_of(spec.algo)
 
     def run(trial: Any) -> float:
         from .hyperparams import merge
@@ -237,6 +244,7 @@ def tune(spec: TrainSpec, n_trials: int, storage: str | None = None, study_name:
     """Run ``n_trials`` trials in this process (``n_jobs`` threads) on the shared study; report it."""
     _optuna()  # optuna installed, quiet (before any study)
     algo_class(spec.algo)
+    sampler_of(spec.algo)  # before a study exists
     config = resolve_config(spec.algo, spec.env_id, spec.params, spec.env_kwargs)  # bad keys fail before any trial
     make_vec_env(spec.env_id, **config.get("env_kwargs", {})).close()  # so does an unknown env id or env kwarg
     storage = storage or default_storage(spec.log_folder)

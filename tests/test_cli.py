@@ -349,6 +349,7 @@ def test_magac_dd_entries_are_magacs_plus_the_dual_critic() -> None:
     (["plot", "-f", "logs", "bad.zip"], "argument -f/--log-folder: bad.zip is a file, not a folder"),
     (["train", "-params", "train_freq:[1, episode]"], "training every N episodes needs a VecEnv of one slot"),
     (["tune", "--env", "cover3", "-n", "10"], "unknown env id 'cover3'"),
+    (["tune", "--algo", "maac", "-n", "10"], "no tuning sampler for 'maac'; algorithms with one: magac"),
     (["benchmark", "--algos", "magac", "--envs", "cover3", "--budget", "1", "-f", "logs"], "unknown env id 'cover3'"),
     (["benchmark", "--transfer", "--algos", "sac", "-f", "logs"], "--transfer trains and transfers MAGAC only"),
     (["enjoy", "--model", "bad.zip", "--render"], "--render opens a window and this session has no display"),
@@ -360,7 +361,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path: Path, args: list[str], messa
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
     assert message in lines[0], lines[0]
-    assert not (tmp_path / "logs" / "magac").exists() or not any((tmp_path / "logs" / "magac").iterdir())
+    assert not (tmp_path / "logs").exists(), list((tmp_path / "logs").rglob("*"))  # nothing made: no run, no study
 
 
 @pytest.mark.parametrize(("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["ctrl-c", "kill"])

@@ -24,7 +24,9 @@ def episode_scores(model: BaseAlgorithm | Any, env: VecEnv, n_episodes: int, det
     episodes do not bias the mean.
     """
     n = int(env.num_agents)
-    ours = getattr(model, "num_agents", n)  # a model sized for another N would read the slots grouped wrongly
+    # the policy groups the slots by its own N (fit_to_env and set_env give it the env's): another N would
+    # read two copies of three agents where the env has one of six
+    ours = getattr(getattr(model, "policy", None), "n_agents", n)
     if ours != n:
         raise ValueError(f"the model acts for {ours} agents and the env has {n}: model.set_env(env) first (or "
                          f"load(path, env=env)); it regroups the slots by {ours} otherwise")
