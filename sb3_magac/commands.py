@@ -22,9 +22,10 @@ from .hyperparams import algo_class, parse_overrides
 from .plotting import plot_monitor
 from .runs import EVAL_SEED, atomic_write, find_run_dir, load_model, model_path
 
+# benchmark's default grid of algorithms (with --transfer: magac alone)
+BENCHMARK_ALGOS = ["magac", "magac-dd", "masac", "maac", "maddpg", "sac"]
 # the fastest-learning cover-3 setting measured (docs/results.md), as in tests/test_learning.py; applied on top
 # of the zoo's cover-3 entry (mappings merge key by key), so the critic keys pin the fast H=64 mean critic
-BENCHMARK_ALGOS = ["magac", "magac-dd", "masac", "maac", "maddpg", "sac"]
 DEMO_PARAMS = {"gamma": 0.95, "global_reward": "reward", "n_envs": 1,
                "policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64], "n_graph_layers": 0, "encoder_mode": "critic",
                                  "critic_aggregation": "mean", "critic_graph_layers": 1}}
