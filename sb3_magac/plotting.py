@@ -92,8 +92,8 @@ def collect(log_folders: Path | list[Path], env_id: str, algos: list[str] | None
     labels = {f: f.name if names.count(f.name) == 1 else str(f) for f in folders}  # a shared name: the path
     out: dict[str, list[Run]] = {}
     for folder in folders:
-        names = algos or (sorted(p.name for p in folder.iterdir() if p.is_dir()) if folder.is_dir() else [])
-        for algo in names:
+        found = algos or (sorted(p.name for p in folder.iterdir() if p.is_dir()) if folder.is_dir() else [])
+        for algo in found:
             runs = join_continued([r for _, p in run_dirs(folder, algo, env_id) if (r := load_run(p)) is not None])
             if runs:
                 out[f"{labels[folder]}/{algo}" if len(folders) > 1 else algo] = runs

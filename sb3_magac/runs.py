@@ -26,31 +26,17 @@ converted to env steps in one place, ``env_steps_of``.
 from __future__ import annotations
 
 import json
-import os
 import re
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 
-from .common.off_policy import MultiAgentOffPolicyAlgorithm, load_checked
+from .common.off_policy import MultiAgentOffPolicyAlgorithm, atomic_write, load_checked
 from .hyperparams import algo_class
 
 EVAL_SEED = 10_000  # evaluation episodes use seeds EVAL_SEED + copy, apart from training seeds
-
-
-def atomic_write(path: Path, write: Callable[[Path], Any]) -> Path:
-    """``write(tmp)`` to a temporary name beside ``path``, then rename it over ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
 
 
 def atomic_save(model: BaseAlgorithm, path: Path) -> Path:

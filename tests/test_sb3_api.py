@@ -264,13 +264,15 @@ def test_logs_and_gradient_steps_count_env_episodes_and_joint_transitions() -> N
 
 def test_save_over_a_good_zip_is_atomic(tmp_path, monkeypatch) -> None:
     import stable_baselines3.common.base_class as base
+    from stable_baselines3.common.save_util import open_path
 
     model = model_on()
     model.save(tmp_path / "m")  # no suffix: m.zip, as SB3 names it
     good = (tmp_path / "m.zip").read_bytes()
 
     def interrupted(save_path, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
-        save_path.write(b"half a zip")
+        with open_path(save_path, "w", suffix="zip") as file:  # SB3's own opening of a path or a file
+            file.write(b"half a zip")
         raise KeyboardInterrupt
 
     monkeypatch.setattr(base, "save_to_zip_file", interrupted)

@@ -72,6 +72,19 @@ class AgentLayout:
         return layout
 
 
+def atomic_write(path: Path, write: Callable[[Path], Any]) -> Path:
+    """``write(tmp)`` to a temporary name beside ``path`` (same suffix), then rename it over ``path``: an
+    interrupted write never leaves a truncated file where a good one was."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
 def maybe_make_env(env: Any, verbose: int = 0) -> Any:
     """SB3's ``maybe_make_env`` (and its wrapping of a bare ``gym.Env``) for multi-agent envs: a scenario
     id such as ``"cover-3"`` becomes one copy (N slots) of ``make_vec_env("cover-3")`` (an unknown id gets
@@ -183,14 +196,8 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         if not isinstance(path, (str, os.PathLike)):
             return super().save(path, exclude, include)
         final = Path(path) if Path(path).suffix else Path(path).with_suffix(".zip")
-        final.parent.mkdir(parents=True, exist_ok=True)
-        tmp = final.with_name(f".{final.name}.tmp{os.getpid()}")
-        try:
-            with tmp.open("wb") as file:
-                super().save(file, exclude, include)
-            os.replace(tmp, final)
-        finally:
-            tmp.unlink(missing_ok=True)
+        save = super().save
+        atomic_write(final, lambda tmp: save(tmp, exclude, include))
         return None
 
     def learn(self: SelfMultiAgentAlgorithm, total_timesteps: int, callback: Any = None, log_interval: int = 4,
