@@ -20,6 +20,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
 from .callbacks import CheckpointCallback, EvalScoreCallback
 from .common.evaluation import ScoreLogCallback, confidence_interval, episode_scores
+from .common.inputs import RewardConfigWarning, unknown_policy_option
 from .common.off_policy import AgentLayout, MultiAgentOffPolicyAlgorithm
 from .hyperparams import (
     ZooError,
@@ -132,19 +133,12 @@ def check_config(algo: str, config: dict[str, Any], where: str) -> dict[str, Any
 
 
 def _check_policy_kwargs(model_cls: type[BaseAlgorithm], policy: str, policy_kwargs: dict[str, Any]) -> None:
-    import inspect
-
     policy_cls = model_cls.policy_aliases.get(policy) if isinstance(policy, str) else policy
     if policy_cls is None:
         raise ZooError(f"unknown policy {policy!r} for {model_cls.__name__}; use one of "
                        f"{', '.join(model_cls.policy_aliases)}")
-    params = inspect.signature(policy_cls.__init__).parameters
-    if any(p.kind == p.VAR_KEYWORD for p in params.values()):
-        return
-    valid = sorted(k for k in params if k not in ("self", "observation_space", "action_space", "lr_schedule"))
-    for key in policy_kwargs:
-        if key not in params:
-            raise ZooError(f"unknown policy_kwargs key {key!r} for {policy_cls.__name__}; valid: {', '.join(valid)}")
+    if (unknown := unknown_policy_option(policy_cls, policy_kwargs)) is not None:
+        raise ZooError(unknown)
 
 
 def _tensorboard(spec: TrainSpec, run_dir: Path) -> str | None:
@@ -194,7 +188,9 @@ def build(spec: TrainSpec, config: dict[str, Any]) -> tuple[BaseAlgorithm, Any]:
                     print(f"continuing with the replay buffer saved beside it: {replay} "
                           f"({model.replay_buffer.size() * model.n_envs} agent-transitions)", flush=True)
         else:
-            model = cls(zoo["policy"], env, seed=spec.seed, device=spec.device, verbose=0, **kwargs)
+            with warnings.catch_warnings():  # resolve_config has warned about the entry's reward kwargs
+                warnings.simplefilter("ignore", RewardConfigWarning)
+                model = cls(zoo["policy"], env, seed=spec.seed, device=spec.device, verbose=0, **kwargs)
     except BaseException:
         env.close()
         raise

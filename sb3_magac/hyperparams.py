@@ -13,7 +13,6 @@ the string; :func:`split_entry` hands the algorithm SB3's ``LinearSchedule``.
 
 from __future__ import annotations
 
-import inspect
 import re
 import types
 import typing
@@ -26,11 +25,11 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.utils import LinearSchedule
 
+from .common.inputs import init_parameters, reward_kwargs, unread_reward
 from .maac import MAAC
 from .maddpg import MADDPG
 from .magac import MAGAC
 from .masac import MASAC
-from .wrappers.scenarios import SHAPING
 
 # name -> (class, default policy); issue 5's baselines register here too
 ALGOS: dict[str, tuple[type[BaseAlgorithm], str]] = {
@@ -74,20 +73,6 @@ def _hints(fn: Callable[..., Any]) -> dict[str, Any]:
         return {}
 
 
-def _parameters(cls: type) -> dict[str, inspect.Parameter]:
-    """Constructor parameters of ``cls``, following ``**kwargs`` up the MRO (a subclass that forwards them)."""
-    out: dict[str, inspect.Parameter] = {}
-    for klass in cls.__mro__:
-        if "__init__" not in vars(klass):
-            continue
-        params = inspect.signature(klass.__init__).parameters
-        out.update({k: p for k, p in params.items() if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
-                    and k not in out})
-        if not any(p.kind == p.VAR_KEYWORD for p in params.values()):
-            break
-    return out
-
-
 def _all_hints(cls: type) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for klass in reversed(cls.__mro__):
@@ -99,7 +84,7 @@ def _all_hints(cls: type) -> dict[str, Any]:
 def valid_keys(algo: str) -> list[str]:
     """Every key a zoo entry of ``algo`` may have."""
     cls, _ = algo_class(algo)
-    return sorted((set(_parameters(cls)) - NOT_FROM_ZOO) | set(ZOO_KEYS))
+    return sorted((set(init_parameters(cls)) - NOT_FROM_ZOO) | set(ZOO_KEYS))
 
 
 def _accepts(tp: Any, value: Any) -> bool:
@@ -159,7 +144,7 @@ def check_entry(algo: str, entry: dict[str, Any], where: str) -> dict[str, Any]:
         raise ZooError(f"{where}: an entry must be a mapping of key: value, got {type(entry).__name__}")
     cls, _ = algo_class(algo)
     allowed = valid_keys(algo)
-    hints, params = _all_hints(cls), _parameters(cls)
+    hints, params = _all_hints(cls), init_parameters(cls)
     for key, value in entry.items():
         if key not in allowed:
             raise ZooError(f"{where}: unknown key {key!r} for {algo}; valid keys: {', '.join(allowed)}")
@@ -214,28 +199,14 @@ def unread_reward_kwargs(algo: str, config: dict[str, Any]) -> str | None:
     its local critic (eq. 13); the others learn the VecEnv reward.
     """
     env_kwargs = config.get("env_kwargs") or {}
-    reward = env_kwargs.get("reward", "score")
-    shaping = sorted({k for keys in SHAPING.values() for k in keys if env_kwargs.get(k)})
-    if reward == "score" and not shaping:
+    if not reward_kwargs(env_kwargs):
         return None
-    params = _parameters(algo_class(algo)[0])
+    params = init_parameters(algo_class(algo)[0])
 
     def value(key: str) -> Any:
         return config[key] if key in config else params[key].default if key in params else None
 
-    reads_reward = value("global_reward") in (None, "reward")
-    reads_individual = bool(value("dual_critic"))
-    if reward != "score" and not reads_reward:
-        return (f"env_kwargs reward: {reward} sets the VecEnv reward, but {algo} with global_reward: team learns "
-                f"the team_reward info{' (and its local critic the individual reward)' if reads_individual else ''}"
-                f": set global_reward: reward for it to learn it, or drop the kwarg")
-    if shaping and not reads_individual and not (reads_reward and reward in ("individual", "score+individual")):
-        fix = ("set reward: score+individual (the score plus the shaping) or reward: individual" if reads_reward
-               else "set global_reward: reward and reward: score+individual")
-        return (f"env_kwargs {', '.join(shaping)} shape{'s' if len(shaping) == 1 else ''} the individual reward, "
-                f"which {algo} never learns here "
-                f"(reward: {reward}{'' if reads_reward else ', global_reward: team'}): {fix}")
-    return None
+    return unread_reward(algo, env_kwargs, value("global_reward") in (None, "reward"), bool(value("dual_critic")))
 
 
 def _type_name(tp: Any) -> str:

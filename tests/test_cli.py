@@ -290,9 +290,17 @@ def test_zoo_values_are_checked_before_a_run() -> None:
     assert check_entry("magac", {"ent_coef": "auto_0.1", "gamma": 1.0, "learning_starts": 0}, "-params")
     from sb3_magac import MAGAC
 
-    for policy_kwargs in ({"hidden_dim": 0}, {"net_arch": [64, "wide"]}):  # network sizes, where they are built
-        with pytest.raises(ValueError, match="layer sizes must be whole numbers >= 1, got .*: check policy_kwargs"):
+    for policy_kwargs, says in (({"hidden_dim": 0}, "hidden_dim must be >= 1, got 0"),  # before any network
+                                ({"net_arch": [64, "wide"]}, "net_arch is a list of hidden-layer widths")):
+        with pytest.raises((TypeError, ValueError), match=says):
             MAGAC("GraphPolicy", "cover-3", policy_kwargs=policy_kwargs)
+    from gymnasium import spaces
+
+    from sb3_magac import GraphPolicy
+
+    box = spaces.Box(-1, 1, (4,))  # a policy built by hand (no algorithm's check) says so where its layers are
+    with pytest.raises(ValueError, match="layer sizes must be whole numbers >= 1, got .*: check policy_kwargs"):
+        GraphPolicy(box, box, lambda _: 1e-3, hidden_dim=0)
     with pytest.raises(ValueError, match="unknown aggregation 'foo'"):  # even where no graph layer would use it
         MAGAC("GraphPolicy", "cover-3", policy_kwargs={"n_graph_layers": 0, "aggregation": "foo"})
 
@@ -333,7 +341,8 @@ def test_magac_dd_entries_are_magacs_plus_the_dual_critic() -> None:
     (["train", "-params", "batch_size:lots"], "batch_size='lots' has the wrong type (str)"),
     (["train", "-params", "learning_rate:lin_fast"], "learning_rate='lin_fast' is neither a number nor a schedule"),
     (["train", "-params", "learning_rate:1e-3"], "YAML reads an exponent without a dot as text; write 0.001"),
-    (["train", "-params", "policy_kwargs:{hiden: 3}"], "unknown policy_kwargs key 'hiden' for GraphPolicy"),
+    (["train", "-params", "policy_kwargs:{hiden: 3}"],
+     "unknown policy_kwargs key 'hiden' for GraphPolicy; did you mean 'hidden_dim'"),
     (["train", "--env-kwargs", "colour:1"], "unknown kwarg(s) ['colour'] for env 'cover-3'"),
     (["train", "-i", "missing.zip"], "-i: model file missing.zip not found"),
     (["evaluate", "--model", "missing.zip"], "model file missing.zip not found"),

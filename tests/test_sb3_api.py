@@ -52,6 +52,52 @@ def test_predict_shapes() -> None:
     np.testing.assert_allclose(one, actions[:3], atol=1e-6)
     with pytest.raises(ValueError, match="whole number"):
         model.predict(obs[:4])
+    stacked, _ = model.predict(obs.reshape(3, 3, 18), deterministic=True)  # (n_envs, N, D) -> (n_envs, N, A)
+    assert stacked.shape == (3, 3, 5)
+    np.testing.assert_allclose(stacked.reshape(9, 5), actions, atol=1e-6)
+
+
+def test_predict_steps_a_pettingzoo_env_with_its_dicts() -> None:
+    from sb3_magac.wrappers import make_parallel_env
+
+    model = model_on()
+    env = make_parallel_env("cover-3")
+    obs, _ = env.reset(seed=3)
+    flat, _ = model.predict(np.stack([obs[a] for a in model.layout.agent_names]), deterministic=True)
+    actions, _ = model.predict(obs, deterministic=True)
+    assert sorted(actions) == sorted(env.agents)
+    np.testing.assert_allclose(np.stack([actions[a] for a in model.layout.agent_names]), flat, atol=1e-6)
+    steps = 0
+    while env.agents:  # the PettingZoo loop, the model's dicts straight into step
+        obs, *_ = env.step(model.predict(obs, deterministic=True)[0])
+        steps += 1
+    assert steps == 25
+    one = {"agent_1": obs["agent_1"]}  # an agent that is gone reads zeros, as its VecEnv slot does
+    assert list(model.predict(one)[0]) == ["agent_1"]
+    with pytest.raises(ValueError, match=r"agents \['adversary_0'\] the model does not know; its agents: \['agent_0'"):
+        model.predict({"adversary_0": obs["agent_0"]})
+    with pytest.raises(ValueError, match="agent_0's observation has 17 values, the model reads 18; pad them"):
+        model.predict({"agent_0": obs["agent_0"][:17]})
+
+
+@pytest.mark.parametrize(("name", "policy_kwargs", "error"), [
+    ("MAGAC", {"net_arch": 16}, r"net_arch is a list of hidden-layer widths, such as \[128, 128\].*got 16"),
+    ("MAGAC", {"net_arch": [32, "64"]}, r"net_arch is a list of hidden-layer widths"),
+    ("MADDPG", {"net_arch": {"pi": [64], "qf": [64]}}, r"MADDPGPolicy takes one net_arch .* not SB3's dict"),
+    ("MAGAC", {"n_graph_layers": 1.5}, r"n_graph_layers must be a whole number, got 1.5 \(float\)"),
+    ("MAAC", {"n_heads": 0}, r"n_heads must be >= 1, got 0"),
+    ("MAGAC", {"activation_fn": "tanh"}, r"activation_fn is a torch.nn.Module class .*got 'tanh'"),
+    ("MAGAC", {"activation_fn": th.nn.Tanh()}, r"got an instance; pass its class, Tanh"),
+    ("MASAC", {"hiden_dim": 64}, r"unknown policy_kwargs key 'hiden_dim' for MASACPolicy; did you mean "
+                                  r"'hidden_dim'\?"),  # its **kwargs followed up to GraphPolicy
+])
+def test_bad_policy_kwargs_are_refused_with_the_fix(name: str, policy_kwargs: dict, error: str) -> None:
+    import sb3_magac
+
+    algo = getattr(sb3_magac, name)
+    policy = "GraphPolicy" if name == "MAGAC" else "MlpPolicy"
+    with pytest.raises((TypeError, ValueError), match=error):
+        algo(policy, "cover-3", policy_kwargs=policy_kwargs)
 
 
 def test_evaluate_policy_reports_episode_scores() -> None:
@@ -279,3 +325,39 @@ def test_save_over_a_good_zip_is_atomic(tmp_path, monkeypatch) -> None:
     with pytest.raises(KeyboardInterrupt):
         model.save(tmp_path / "m.zip")
     assert (tmp_path / "m.zip").read_bytes() == good and sorted(p.name for p in tmp_path.iterdir()) == ["m.zip"]
+
+
+@pytest.mark.parametrize(("name", "kwargs", "env_kwargs", "warns"), [
+    ("MAGAC", {"global_reward": "team"}, {"difference_reward": 3},  # team: the default (not the cover-3 entry's)
+     "difference_reward shapes the individual reward, which MAGAC never"),
+    ("MAGAC", {"dual_critic": True}, {"difference_reward": 3}, None),  # the local critic learns it (eq. 13)
+    ("MAGAC", {"global_reward": "team"}, {"reward": "individual"}, "reward: individual sets the VecEnv reward"),
+    ("MAGAC", {"global_reward": "reward"}, {"reward": "individual"}, None),
+    ("MAAC", {}, {"difference_reward": 3}, "set reward: score\\+individual"),
+    ("MAAC", {}, {"difference_reward": 3, "reward": "score+individual"}, None),
+])
+def test_a_reward_kwarg_the_update_never_reads_warns_in_the_python_api(name: str, kwargs: dict, env_kwargs: dict,
+                                                                       warns: str | None) -> None:
+    """``make_vec_env`` records its kwargs, so the model warns as the CLI does for a zoo entry; the CLI's
+    build does not warn a second time (``resolve_config`` has)."""
+    import warnings
+
+    import sb3_magac
+    from sb3_magac.common.inputs import RewardConfigWarning
+    from sb3_magac.experiment import TrainSpec, build, resolve_config
+
+    algo = getattr(sb3_magac, name)
+    make = lambda: algo("GraphPolicy" if name == "MAGAC" else "MlpPolicy",  # noqa: E731
+                        make_vec_env("cover-3", **env_kwargs), policy_kwargs=dict(SMALL), **kwargs)
+    if warns is None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RewardConfigWarning)
+            make()
+        return
+    with pytest.warns(RewardConfigWarning, match=warns):
+        make()
+    with pytest.warns(UserWarning, match=f"(?i){warns}"):  # the CLI names the algo as its --algo
+        config = resolve_config(name.lower(), "cover-3", {**kwargs, "buffer_size": 1000}, env_kwargs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RewardConfigWarning)
+        build(TrainSpec(algo=name.lower(), env_id="cover-3"), config)[1].close()

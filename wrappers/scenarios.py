@@ -306,7 +306,7 @@ def make_vec_env(env_id: str, n_envs: int = 1, seed: int | None = None, n_procs:
     :param env_kwargs: mpe2 kwargs (e.g. ``num_agent_neighbors``, ``local_ratio``) and ``prey`` for tag.
     """
     venv = MultiAgentVecEnv(functools.partial(make_parallel_env, env_id, **env_kwargs), n_envs, n_procs=n_procs)
-    venv.env_id = env_id
+    venv.env_id, venv.env_kwargs = env_id, dict(env_kwargs)  # read by the algorithms' reward check
     if seed is not None:
         venv.seed(seed)
     return venv

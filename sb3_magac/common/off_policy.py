@@ -29,6 +29,7 @@ from stable_baselines3.common.utils import check_for_correct_spaces
 from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 
 from .buffers import MultiAgentReplayBuffer
+from .inputs import RewardConfigWarning, SlotObservation, check_policy_kwargs, unread_reward
 
 SelfMultiAgentAlgorithm = TypeVar("SelfMultiAgentAlgorithm", bound="MultiAgentOffPolicyAlgorithm")
 T = TypeVar("T")
@@ -152,6 +153,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
             policy_kwargs.setdefault("class_obs_dims", list(self.layout.class_obs_dims))
             if self.sized_for_n:
                 policy_kwargs.setdefault("n_agents", self.layout.num_agents)
+            self._warn_unread_reward(env)
         batch_size = kwargs.get("batch_size", 256)
         if isinstance(batch_size, bool) or not isinstance(batch_size, int | np.integer) or batch_size < 1:
             raise ValueError(f"batch_size must be a whole number of joint samples >= 1, got {batch_size!r}")
@@ -160,6 +162,17 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
                          replay_buffer_class=MultiAgentReplayBuffer, **kwargs)
         if _init_setup_model:
             self._setup_model()
+
+    def _warn_unread_reward(self, env: Any) -> None:
+        """Warn (``RewardConfigWarning``) when the env's kwargs shape a reward this algorithm never learns
+        (``make_vec_env("cover-10", difference_reward=3)`` for MAGAC without the dual critic), as the CLI does
+        for a zoo entry: the run would learn what it learns without them."""
+        env_kwargs = getattr(env, "env_kwargs", None) or {}
+        why = unread_reward(self.algo_class, env_kwargs, getattr(self, "global_reward", None) in (None, "reward"),
+                            bool(getattr(self, "dual_critic", False)))
+        if why is not None:
+            warnings.warn(f"{why} (as it stands {self.algo_class} learns what it would learn without these "
+                          "env_kwargs)", RewardConfigWarning, stacklevel=4)
 
     @classmethod
     def load(cls: type[SelfMultiAgentAlgorithm], path: str | os.PathLike[str] | io.BufferedIOBase,
@@ -185,9 +198,13 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
     def predict(self, observation: Any, state: tuple[np.ndarray, ...] | None = None,
                 episode_start: np.ndarray | None = None,
                 deterministic: bool = False) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """SB3's ``predict``; observations of another number type (float64, a list of floats) are cast to the
-        networks' float32 first, as SB3's own policies do."""
-        return super().predict(np.asarray(observation, dtype=np.float32), state, episode_start, deterministic)
+        """SB3's ``predict`` on the VecEnv's ``(n_envs * N, D)`` slots, or on ``(n_envs, N, D)`` (actions
+        ``(n_envs, N, A)``), or on one copy's PettingZoo ``{agent: obs}`` dict (actions ``{agent: action}``, for
+        ``parallel_env.step``); float64 or lists are cast to the networks' float32, as SB3's policies do."""
+        names = self.layout.agent_names
+        given = SlotObservation.of(observation, names, int(np.prod(self.observation_space.shape)))
+        actions, state = super().predict(given.slots, state, episode_start, deterministic)
+        return given.actions(actions, names), state
 
     def save(self, path: str | os.PathLike[str] | io.BufferedIOBase, exclude: Any = None,
              include: Any = None) -> None:
@@ -240,6 +257,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
             self._check_layout(self.layout)
         self.replay_buffer_class = MultiAgentReplayBuffer
         self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_agents": self.layout.num_agents}
+        check_policy_kwargs(self.policy_class, self.policy_kwargs)
         super()._setup_model()
         if self.train_freq.unit == TrainFrequencyUnit.EPISODE and self.n_envs > 1:
             k = self.train_freq.frequency
