@@ -122,6 +122,13 @@ def test_get_and_set_parameters_roundtrip() -> None:
     b.set_parameters(a.get_parameters())
     np.testing.assert_array_equal(a.predict(obs, deterministic=True)[0], b.predict(obs, deterministic=True)[0])
     assert set(a.get_parameters()) == {"policy", "policy.actor_optimizer", "policy.critic_optimizer"}
+    auto = model_on(ent_coef="auto")  # it has an ent_coef_optimizer, a fixed-coefficient model has none
+    auto.policy.actor.mu.weight.data.add_(1.0)
+    with pytest.raises(ValueError, match="hold 'ent_coef_optimizer', which this MAGAC has not .*ent_coef='auto'.*"
+                                         "exact_match=False"):
+        b.set_parameters(auto.get_parameters())  # SB3: 'NoneType' object has no attribute 'load_state_dict'
+    b.set_parameters(auto.get_parameters(), exact_match=False)  # the networks and their optimizers
+    np.testing.assert_array_equal(auto.predict(obs, deterministic=True)[0], b.predict(obs, deterministic=True)[0])
 
 
 def test_auto_entropy_learns_the_temperature(tmp_path) -> None:

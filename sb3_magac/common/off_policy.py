@@ -24,6 +24,7 @@ from pettingzoo.utils.env import AECEnv, ParallelEnv
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.preprocessing import get_action_dim
+from stable_baselines3.common.save_util import load_from_zip_file, recursive_getattr
 from stable_baselines3.common.type_aliases import GymEnv, RolloutReturn, TrainFrequencyUnit
 from stable_baselines3.common.utils import check_for_correct_spaces
 from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
@@ -217,6 +218,22 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         atomic_write(final, lambda tmp: save(tmp, exclude, include))
         return None
 
+    def set_parameters(self, load_path_or_dict: str | os.PathLike[str] | io.BufferedIOBase | dict[str, Any],
+                       exact_match: bool = True, device: Any = "auto") -> None:
+        """SB3's ``set_parameters``, with a one-line error where SB3 raises ``'NoneType' object has no attribute
+        'load_state_dict'``: parameters of an object this model does not have (``ent_coef_optimizer`` of a
+        model with ``ent_coef="auto"`` given to one with a fixed coefficient); ``exact_match=False`` skips them."""
+        params = load_path_or_dict
+        if not isinstance(params, dict):
+            _, params, _ = load_from_zip_file(load_path_or_dict, device=device, load_data=False)
+        absent = [name for name in params if _is_none(self, name)]
+        if absent and exact_match:
+            why = (" (the model they come from learns its entropy coefficient, ent_coef='auto'; this one has a "
+                   "fixed one)" if "ent_coef_optimizer" in absent else "")
+            raise ValueError(f"the parameters hold {', '.join(map(repr, absent))}, which this {self.algo_class} has "
+                             f"not{why}: build this model as that one was, or pass exact_match=False to set the rest")
+        super().set_parameters({k: v for k, v in params.items() if k not in absent}, exact_match, device)
+
     def learn(self: SelfMultiAgentAlgorithm, total_timesteps: int, callback: Any = None, log_interval: int = 4,
               tb_log_name: str = "run", reset_num_timesteps: bool = True,
               progress_bar: bool = False) -> SelfMultiAgentAlgorithm:
@@ -318,6 +335,14 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         """Count each episode once (every slot of a copy reports the same ``episode``)."""
         n = self.layout.num_agents
         super()._update_info_buffer(infos[::n], None if dones is None else dones[::n])
+
+
+def _is_none(obj: Any, name: str) -> bool:
+    """``obj.<name>`` (dotted) exists and is ``None``; a name that does not exist is left to SB3 to name."""
+    try:
+        return recursive_getattr(obj, name) is None
+    except AttributeError:
+        return False
 
 
 def copies(n: int) -> str:
