@@ -111,11 +111,12 @@ class SlotObservation:
     slots: np.ndarray
     form: str
     shape: tuple[int, ...] = ()
-    agents: tuple[str, ...] = ()
+    agents: tuple[tuple[str, int], ...] = ()  # "dict": each agent given and its slot
 
     @classmethod
     def of(cls, observation: Any, agent_names: Sequence[str], obs_dim: int) -> SlotObservation:
-        n = len(agent_names)
+        if isinstance(observation, np.ndarray) and observation.ndim < 3:  # the VecEnv's, every rollout step
+            return cls(observation.astype(np.float32, copy=False), "array")
         if isinstance(observation, Mapping):
             unknown = [a for a in observation if a not in agent_names]
             if unknown:
@@ -129,18 +130,18 @@ class SlotObservation:
                                      "pad them as the VecEnv does (make_parallel_env pads with supersuit's "
                                      "pad_observations_v0)")
                 rows.append(obs)
-            return cls(np.stack(rows), "dict", agents=tuple(observation))
+            return cls(np.stack(rows), "dict", agents=tuple((a, list(agent_names).index(a)) for a in observation))
         slots = np.asarray(observation, dtype=np.float32)
-        if slots.ndim == 3 and slots.shape[1:] == (n, obs_dim):
+        if slots.ndim == 3 and slots.shape[1:] == (len(agent_names), obs_dim):
             return cls(slots.reshape(-1, obs_dim), "stacked", shape=slots.shape[:2])
         return cls(slots, "array")
 
-    def actions(self, actions: np.ndarray, agent_names: Sequence[str]) -> Any:
+    def actions(self, actions: np.ndarray) -> Any:
         """``predict``'s actions in the form the observation came in."""
         if self.form == "stacked":
             return actions.reshape(*self.shape, *actions.shape[1:])
         if self.form == "dict":
-            return {agent: actions[agent_names.index(agent)] for agent in self.agents}
+            return {agent: actions[slot] for agent, slot in self.agents}
         return actions
 
 

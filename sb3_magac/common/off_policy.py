@@ -202,10 +202,9 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         """SB3's ``predict`` on the VecEnv's ``(n_envs * N, D)`` slots, or on ``(n_envs, N, D)`` (actions
         ``(n_envs, N, A)``), or on one copy's PettingZoo ``{agent: obs}`` dict (actions ``{agent: action}``, for
         ``parallel_env.step``); float64 or lists are cast to the networks' float32, as SB3's policies do."""
-        names = self.layout.agent_names
-        given = SlotObservation.of(observation, names, int(np.prod(self.observation_space.shape)))
+        given = SlotObservation.of(observation, self.layout.agent_names, self.observation_space.shape[-1])
         actions, state = super().predict(given.slots, state, episode_start, deterministic)
-        return given.actions(actions, names), state
+        return given.actions(actions), state
 
     def save(self, path: str | os.PathLike[str] | io.BufferedIOBase, exclude: Any = None,
              include: Any = None) -> None:
