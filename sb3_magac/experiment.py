@@ -178,19 +178,21 @@ def build(spec: TrainSpec, config: dict[str, Any]) -> tuple[BaseAlgorithm, Any]:
     kwargs = _policy_kwargs(kwargs)
     env = make_vec_env(spec.env_id, n_envs=zoo.get("n_envs", 1), seed=spec.seed, **zoo.get("env_kwargs", {}))
     try:
+        with warnings.catch_warnings():  # resolve_config has warned about the entry's reward kwargs
+            warnings.simplefilter("ignore", RewardConfigWarning)
+            if spec.trained_agent is not None:
+                loaded = schedules(spec.algo, {k: v for k, v in spec.params.items()
+                                               if k not in ("policy_kwargs", *zoo)})
+                model = load_model(spec.algo, spec.trained_agent, env=env, device=spec.device, **loaded)
+            else:
+                model = cls(zoo["policy"], env, seed=spec.seed, device=spec.device, verbose=0, **kwargs)
         if spec.trained_agent is not None:
-            loaded = schedules(spec.algo, {k: v for k, v in spec.params.items() if k not in ("policy_kwargs", *zoo)})
-            model = load_model(spec.algo, spec.trained_agent, env=env, device=spec.device, **loaded)
             replay = replay_buffer_beside(spec.trained_agent)
             if replay.is_file():
                 model.load_replay_buffer(replay)
                 if spec.verbose:
                     print(f"continuing with the replay buffer saved beside it: {replay} "
                           f"({model.replay_buffer.size() * model.n_envs} agent-transitions)", flush=True)
-        else:
-            with warnings.catch_warnings():  # resolve_config has warned about the entry's reward kwargs
-                warnings.simplefilter("ignore", RewardConfigWarning)
-                model = cls(zoo["policy"], env, seed=spec.seed, device=spec.device, verbose=0, **kwargs)
     except BaseException:
         env.close()
         raise

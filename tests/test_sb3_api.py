@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch as th
@@ -368,3 +370,24 @@ def test_a_reward_kwarg_the_update_never_reads_warns_in_the_python_api(name: str
     with warnings.catch_warnings():
         warnings.simplefilter("error", RewardConfigWarning)
         build(TrainSpec(algo=name.lower(), env_id="cover-3"), config)[1].close()
+
+
+def test_set_env_and_load_warn_with_the_saved_settings(tmp_path: Path) -> None:
+    """``set_env`` and ``load(path, env=...)`` check the new env's reward kwargs as ``__init__`` does, and
+    ``load`` checks them against the saved settings: a dual-critic model (whose local critic learns the
+    difference reward) loads onto such an env without a warning, a team-reward one warns."""
+    import warnings
+
+    from sb3_magac.common.inputs import RewardConfigWarning
+
+    shaped = lambda: make_vec_env("cover-3", difference_reward=3)  # noqa: E731
+    for dual, warns in ((True, False), (False, True)):
+        model = MAGAC("GraphPolicy", make_vec_env("cover-3"), buffer_size=100, policy_kwargs=dict(SMALL),
+                      dual_critic=dual, global_reward="team")
+        with warnings.catch_warnings(record=True) as got:
+            warnings.simplefilter("always", RewardConfigWarning)
+            model.set_env(shaped())
+            model.save(tmp_path / f"m{dual}.zip")
+            MAGAC.load(tmp_path / f"m{dual}.zip", env=shaped())
+        names = [(w.category, Path(w.filename).name) for w in got if issubclass(w.category, RewardConfigWarning)]
+        assert names == ([(RewardConfigWarning, Path(__file__).name)] * 2 if warns else []), names

@@ -154,7 +154,8 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
             policy_kwargs.setdefault("class_obs_dims", list(self.layout.class_obs_dims))
             if self.sized_for_n:
                 policy_kwargs.setdefault("n_agents", self.layout.num_agents)
-            self._warn_unread_reward(env)
+            if _init_setup_model:  # load() warns once the saved settings are in (a dual critic reads more)
+                self._warn_unread_reward(env, stacklevel=4)
         batch_size = kwargs.get("batch_size", 256)
         if isinstance(batch_size, bool) or not isinstance(batch_size, int | np.integer) or batch_size < 1:
             raise ValueError(f"batch_size must be a whole number of joint samples >= 1, got {batch_size!r}")
@@ -164,7 +165,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         if _init_setup_model:
             self._setup_model()
 
-    def _warn_unread_reward(self, env: Any) -> None:
+    def _warn_unread_reward(self, env: Any, stacklevel: int) -> None:
         """Warn (``RewardConfigWarning``) when the env's kwargs shape a reward this algorithm never learns
         (``make_vec_env("cover-10", difference_reward=3)`` for MAGAC without the dual critic), as the CLI does
         for a zoo entry: the run would learn what it learns without them."""
@@ -173,7 +174,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
                             bool(getattr(self, "dual_critic", False)))
         if why is not None:
             warnings.warn(f"{why} (as it stands {self.algo_class} learns what it would learn without these "
-                          "env_kwargs)", RewardConfigWarning, stacklevel=4)
+                          "env_kwargs)", RewardConfigWarning, stacklevel=stacklevel)
 
     @classmethod
     def load(cls: type[SelfMultiAgentAlgorithm], path: str | os.PathLike[str] | io.BufferedIOBase,
@@ -182,9 +183,13 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         """SB3's ``load``, with one-line errors that name the problem: a missing file, a file that is not a
         complete model zip (corrupt, truncated, another format), or a zip saved by another algorithm.
         ``env`` may be a scenario id (one copy of it, as in ``__init__``): ``MAGAC.load(path, env="cover-3")``."""
-        return load_checked(super().load, cls.__name__, path, multi_agent=True, env=maybe_make_env(env),
-                            device=device, custom_objects=custom_objects, print_system_info=print_system_info,
-                            force_reset=force_reset, **kwargs)
+        env = maybe_make_env(env)
+        model = load_checked(super().load, cls.__name__, path, multi_agent=True, env=env, device=device,
+                             custom_objects=custom_objects, print_system_info=print_system_info,
+                             force_reset=force_reset, **kwargs)
+        if env is not None:
+            model._warn_unread_reward(env, stacklevel=3)
+        return model
 
     def _get_policy_from_name(self, policy_name: str) -> type[BasePolicy]:
         if policy_name not in self.policy_aliases:
@@ -292,6 +297,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
         refuse_vec_normalize(env, self.algo_class)
         layout = AgentLayout.of(env)
         self._check_layout(layout)
+        self._warn_unread_reward(env, stacklevel=3)
         env = self._wrap_env(env, self.verbose)
         check_for_correct_spaces(env, self.observation_space, self.action_space)
         self._vec_normalize_env = unwrap_vec_normalize(env)
