@@ -42,6 +42,9 @@ def aggregate_edges(senders: th.Tensor, receivers: th.Tensor, act: nn.Module) ->
     """Pairwise messages, then their mean over the others: ``AGG_i = mean_{j != i} act(u_j + r_i)`` with
     ``u_j`` the sender's and ``r_i`` the receiver's linear term, i.e. ``act(W [h_i, h_j] + b)`` per edge.
     ``(B, N, H), (B, N, H) -> (B, N, H)``; builds one ``(B, N, N, H)`` tensor. A lone node receives zeros.
+    ``act`` acts elementwise (SB3's activations do), so the sum over every j less the pair (i, i) is the
+    sum over j != i: no masked copy of the pairs (about 2x faster forward + backward at N = 3 and 10,
+    ``benchmarks/edge_aggregation.py``).
 
     Unlike the mean of ``W_v h_j``, which only sees the others' average, the nonlinearity acts on each
     pair, so agent i can weigh a neighbour by where it is relative to itself (an MPNN / EdgeConv message,
@@ -51,8 +54,7 @@ def aggregate_edges(senders: th.Tensor, receivers: th.Tensor, act: nn.Module) ->
     if n == 1:
         return th.zeros_like(senders)
     pairs = act(senders.unsqueeze(1) + receivers.unsqueeze(2))  # [b, i, j, H]
-    eye = th.eye(n, dtype=th.bool, device=senders.device).unsqueeze(-1)
-    return pairs.masked_fill(eye, 0.0).sum(dim=2) / (n - 1)
+    return (pairs.sum(dim=2) - act(senders + receivers)) / (n - 1)
 
 
 def mlp(in_dim: int, hidden: Sequence[int], out_dim: int | None, activation_fn: type[nn.Module]) -> nn.Sequential:
