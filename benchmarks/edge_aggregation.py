@@ -7,10 +7,10 @@ the masked form it replaced, in the same process (the ratio is the figure; both 
 from __future__ import annotations
 
 import argparse
-import time
 from collections.abc import Callable
 
 import torch as th
+from timing import best_ms
 from torch import nn
 
 from sb3_magac.common.graph import aggregate_edges
@@ -25,14 +25,8 @@ def masked(senders: th.Tensor, receivers: th.Tensor, act: nn.Module) -> th.Tenso
 
 
 def ms(fn: Callable[..., th.Tensor], senders: th.Tensor, receivers: th.Tensor, act: nn.Module, reps: int) -> float:
-    """Best of three means over ``reps`` forward + backward passes, in milliseconds."""
-    best = float("inf")
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for _ in range(reps):
-            fn(senders, receivers, act).sum().backward()
-        best = min(best, (time.perf_counter() - t0) / reps * 1000)
-    return best
+    """Milliseconds per forward + backward pass: the best of three means over ``reps`` passes."""
+    return best_ms(lambda: fn(senders, receivers, act).sum().backward(), reps)
 
 
 def main() -> None:

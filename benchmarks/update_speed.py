@@ -10,10 +10,10 @@ samples, i.e. 128 * N agent-transitions.
 from __future__ import annotations
 
 import argparse
-import time
 
 import torch as th
 from stable_baselines3 import SAC
+from timing import best_ms
 
 from sb3_magac import MAGAC
 from sb3_magac.wrappers import make_vec_env
@@ -22,12 +22,7 @@ from sb3_magac.wrappers import make_vec_env
 def ms_per_update(model, updates: int) -> float:
     model.learn(2000)  # fill the buffer, build the logger
     model.train(gradient_steps=20, batch_size=model.batch_size)  # warm-up
-    best = float("inf")
-    for _ in range(3):  # best of three: the least disturbed by the rest of the machine
-        t0 = time.perf_counter()
-        model.train(gradient_steps=updates, batch_size=model.batch_size)
-        best = min(best, (time.perf_counter() - t0) / updates * 1000)
-    return best
+    return best_ms(lambda: model.train(gradient_steps=updates, batch_size=model.batch_size), 1) / updates
 
 
 def main() -> None:
