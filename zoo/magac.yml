@@ -93,7 +93,11 @@ cover-3: &cover3
 #   Seeds 3 and 4 (session 42): -503.58, -504.11, so -502.32 +- 5.50 (5 seeds); SAC -506.68 +- 6.75 (5),
 #   +4.36 (p = 0.20): a tie over 5 seeds each. With -params learning_rate:lin_0.001 for both (session 43,
 #   docs/benchmark/c10-lin): -494.74 +- 19.06 vs SAC -502.27 +- 7.52 (4 seeds each), +7.53 (p = 0.31): a tie;
-#   the schedule lifts both alike, so the entry keeps its constant rate.
+#   the schedule lifts both alike, so the entry keeps its constant rate. Seed 5 (session 47): -493.83, so
+#   -500.90 +- 5.53 over 6 seeds; SAC -503.85 +- 8.87 (6), a tie.
+# One per-pair graph layer in the actor (session 48, -params 'policy_kwargs:{..., n_graph_layers: 1,
+#   aggregation: edge | attention}', 1000 episodes): edge -488.34 / -529.52 (seeds 0, 1; this entry -501.56 /
+#   -513.65), attention -520.45 (seed 0): no gain, at 1.3-1.8x the time; the entry keeps no graph here.
 cover-10:
   <<: *table1
   n_timesteps: 1250000
