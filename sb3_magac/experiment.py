@@ -184,15 +184,14 @@ def build(spec: TrainSpec, config: dict[str, Any]) -> tuple[BaseAlgorithm, Any]:
                 loaded = schedules(spec.algo, {k: v for k, v in spec.params.items()
                                                if k not in ("policy_kwargs", *zoo)})
                 model = load_model(spec.algo, spec.trained_agent, env=env, device=spec.device, **loaded)
+                replay = replay_buffer_beside(spec.trained_agent)
+                if replay.is_file():
+                    model.load_replay_buffer(replay)
+                    if spec.verbose:
+                        print(f"continuing with the replay buffer saved beside it: {replay} "
+                              f"({model.replay_buffer.size() * model.n_envs} agent-transitions)", flush=True)
             else:
                 model = cls(zoo["policy"], env, seed=spec.seed, device=spec.device, verbose=0, **kwargs)
-        if spec.trained_agent is not None:
-            replay = replay_buffer_beside(spec.trained_agent)
-            if replay.is_file():
-                model.load_replay_buffer(replay)
-                if spec.verbose:
-                    print(f"continuing with the replay buffer saved beside it: {replay} "
-                          f"({model.replay_buffer.size() * model.n_envs} agent-transitions)", flush=True)
     except BaseException:
         env.close()
         raise
