@@ -123,6 +123,9 @@ cover-10:
 #   Seeds 5-7 (session 41, benchmark ... --seeds 0 1 2 3 4 5 6 7 --budget paper --checkpoints 10 -f
 #   docs/benchmark/f3-paper): -9.57, -9.44, -9.55, so -9.57 +- 0.09 over 8 seeds; MASAC -9.92 +- 0.23
 #   (+0.36, p = 0.007): first by more than both CIs.
+# Session 49: the three actor graph layers with per-pair messages (policy_kwargs aggregation: edge) at 1000
+#   episodes (the command above, seeds 0, 1): -11.08, -11.18 against this entry's -10.95, -11.52: ahead early,
+#   level at the end (docs/results.md); not adopted.
 # Issue 3 (H=64, gamma 0.95, K=3): -9.59 +- 4.33 after 125k env steps, seed 0 (the paper's MAGAC: -18.18).
 formation-3:
   <<: *table1
