@@ -278,6 +278,10 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     if "table" in res:
         print(Path(res["table"]).read_text(), end="")
         print(f"table:   {res['table']}, {res['csv']}\nfigures: {', '.join(str(p) for p in res['figures'])}")
+        if others := res.get("left_out"):
+            print(f"benchmark: {spec.log_folder} also holds finished runs of these env ids that the table leaves out "
+                  f"({', '.join(f'{algo}: {n}' for algo, n in others.items())}); name their algorithms and seeds "
+                  "in --algos and --seeds (with --report, nothing is trained) for a table of them all")
     if "transfer" in res:
         print(Path(res["transfer"]).read_text(), end="")
         print(f"transfer: {res['transfer']}, {res['transfer_csv']}")

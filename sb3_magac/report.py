@@ -5,6 +5,7 @@ transfer table, all from the run folders' ``results.json`` (nothing here trains)
 from __future__ import annotations
 
 import csv
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,21 @@ def results(spec: BenchmarkSpec) -> Finished:
             if runs:
                 out.setdefault(env_id, {})[algo] = runs
     return out
+
+
+def left_out(spec: BenchmarkSpec, found: Finished | None = None) -> dict[str, int]:
+    """Finished runs of the grid's env ids in its log folder that the table leaves out (another
+    algorithm's, or a seed outside the grid), counted per algorithm folder: a grid extended with a
+    sub-list of algorithms or seeds writes the table of that sub-grid, and this says what else is there."""
+    found = results(spec) if found is None else found
+    tabled = {path for per_algo in found.values() for runs in per_algo.values() for path, _ in runs}
+    counts: dict[str, int] = {}
+    for env_id in spec.envs:
+        pattern = re.compile(rf"{re.escape(env_id)}_\d+")
+        for path in sorted(Path(spec.log_folder).glob(f"*/{env_id}_*")):
+            if pattern.fullmatch(path.name) and path not in tabled and finished(path) is not None:
+                counts[path.parent.name] = counts.get(path.parent.name, 0) + 1
+    return counts
 
 
 def curves(spec: BenchmarkSpec, found: Finished | None = None) -> dict[str, dict[str, list[Any]]]:

@@ -451,3 +451,21 @@ def test_report_without_finished_runs_is_an_error_that_keeps_the_tables(tmp_path
         {"score": -80.0, "score_ci": 1.0, "n_episodes": 10, "env_steps": 200, "wall_time_s": 1.0}))  # it finishes
     assert main(argv) == 0
     assert "| cover-3 | magac | -80.00 |" in (tmp_path / "benchmark.md").read_text()
+
+
+def test_a_report_of_a_sub_grid_names_the_finished_runs_it_leaves_out(tmp_path: Path, capsys) -> None:
+    from sb3_magac.cli import main
+
+    for algo, seed in (("magac", 0), ("magac", 1), ("magac", 3), ("maac", 0), ("maac", 1)):
+        fake_run(tmp_path / algo / f"cover-3_{seed + 1}", -80.0 - seed)
+    fake_run(tmp_path / "sac" / "cover-3_1", None)  # still training: not a finished run
+    fake_run(tmp_path / "sac" / "cover-30_1", -90.0)  # another env id whose name starts with this one
+    fake_run(tmp_path / "sac" / "tag-3v1_1", -90.0)  # an env id outside the grid
+    argv = ["benchmark", "--algos", "magac", "--envs", "cover-3", "--seeds", "0", "1", "-f", str(tmp_path), "--report"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "| cover-3 | magac | -80.50 |" in out and "| cover-3 | maac |" not in out
+    assert "also holds finished runs of these env ids that the table leaves out (maac: 2, magac: 1)" in out
+    assert main([*argv[:2], "magac", "maac", *argv[3:6], "0", "1", "3", *argv[8:]]) == 0  # the whole folder
+    out = capsys.readouterr().out
+    assert "| cover-3 | maac |" in out and "leaves out" not in out
