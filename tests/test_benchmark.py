@@ -461,11 +461,14 @@ def test_a_report_of_a_sub_grid_names_the_finished_runs_it_leaves_out(tmp_path: 
     fake_run(tmp_path / "sac" / "cover-3_1", None)  # still training: not a finished run
     fake_run(tmp_path / "sac" / "cover-30_1", -90.0)  # another env id whose name starts with this one
     fake_run(tmp_path / "sac" / "tag-3v1_1", -90.0)  # an env id outside the grid
-    argv = ["benchmark", "--algos", "magac", "--envs", "cover-3", "--seeds", "0", "1", "-f", str(tmp_path), "--report"]
-    assert main(argv) == 0
+    def report(algos: list[str], seeds: list[str]) -> int:
+        return main(["benchmark", "--algos", *algos, "--envs", "cover-3", "--seeds", *seeds, "-f", str(tmp_path),
+                     "--report"])
+
+    assert report(["magac"], ["0", "1"]) == 0
     out = capsys.readouterr().out
     assert "| cover-3 | magac | -80.50 |" in out and "| cover-3 | maac |" not in out
     assert "also holds finished runs of these env ids that the table leaves out (maac: 2, magac: 1)" in out
-    assert main([*argv[:2], "magac", "maac", *argv[3:6], "0", "1", "3", *argv[8:]]) == 0  # the whole folder
+    assert report(["magac", "maac"], ["0", "1", "3"]) == 0  # the whole folder
     out = capsys.readouterr().out
     assert "| cover-3 | maac |" in out and "leaves out" not in out
