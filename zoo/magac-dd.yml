@@ -136,7 +136,8 @@ tag-3v1: &tag3v1
 # Session 34: env_kwargs {reward: individual, overlap_penalty: 2} at 2000 episodes, seed 0: 264.36 vs this
 #   entry's 811.56 at the same budget (73% of the predators never touch the prey): not adopted.
 # Session 49, at 1000 episodes (the benchmark's settings, -n 150000 -params buffer_size:150000 ..., seeds 0, 1;
-#   this entry 271.08, 375.54, MAAC 357.54, 341.28): decay 0.9997 + detach_others 322.62, 336.36; the same with
+#   this entry 271.08, 375.54, MAAC 357.54, 341.28): decay 0.9997 + detach_others 322.62, 336.36 (seeds 2-4: 262.38, 283.56,
+#   331.20; 307.22 +- 40.39 over 5, this entry 296.93 +- 64.87); the same with
 #   critic_aggregation attention 288.30; decay 0.999 + detach_others 241.74; learning_rate 0.001 308.04 (seed 0
 #   each): none closes MAAC's lead at that budget (docs/results.md); not adopted.
 tag-6v2:
