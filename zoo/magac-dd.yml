@@ -139,7 +139,7 @@ tag-3v1: &tag3v1
 #   this entry 271.08, 375.54, MAAC 357.54, 341.28): decay 0.9997 + detach_others 322.62, 336.36 (seeds 2-4: 262.38, 283.56,
 #   331.20; 307.22 +- 40.39 over 5, this entry 296.93 +- 64.87); the same with
 #   critic_aggregation attention 288.30; decay 0.999 + detach_others 241.74; learning_rate 0.001 308.04 (seed 0
-#   each): none closes MAAC's lead at that budget (docs/results.md); not adopted.
+#   each); net_arch [128] (MAAC's actor depth) 322.01 +- 66.97 (5 seeds): none closes MAAC's lead at that budget (docs/results.md); not adopted.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
