@@ -384,7 +384,7 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
     (``report_only``: just the tables, from the runs finished so far). ``workers=0`` only queues the grid,
     for workers started elsewhere (``--worker``, on any machine that reaches the storage), and writes no
     table (a table of the new grid would replace the one of a wider grid in the same folder)."""
-    from .report import left_out, results, write_tables, write_transfer  # report imports this module
+    from .report import results, write_report  # report imports this module
 
     for algo in spec.algos:
         algo_class(algo)
@@ -397,13 +397,8 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
                 f"no finished runs of the grid ({' '.join(spec.algos)} x {' '.join(spec.envs)} x seeds "
                 f"{' '.join(map(str, spec.seeds))}) under {spec.log_folder}; the tables there are left as they "
                 "are: check -f/--log-folder, --algos, --envs and --seeds, or drop --report to queue and run them")
-        out: dict[str, Any] = {"storage": queue_url(spec), "added": 0, "resumed_first": [], "worked": Worked(0, 0, 0),
-                               "failed_workers": 0, "queued_total": None}
-        out["table"], out["csv"], out["figures"] = write_tables(spec, found)
-        out["left_out"] = left_out(spec, found)
-        if spec.transfer and (written := write_transfer(spec)) is not None:
-            out["transfer"], out["transfer_csv"] = written
-        return out
+        return {"storage": queue_url(spec), "added": 0, "resumed_first": [], "worked": Worked(0, 0, 0),
+                "failed_workers": 0, "queued_total": None, **write_report(spec, found)}
     storage, study = open_queue(spec)
     check_run_settings(study, spec)
     check_folder_settings(spec)
@@ -424,9 +419,5 @@ def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
            "failed_workers": sum(c.returncode != 0 for c in children),
            "queued_total": len(study.get_trials(deepcopy=False))}
     if not worker_only and workers > 0:  # queue-only leaves the tables of the runs so far as they are
-        found = results(spec)
-        out["table"], out["csv"], out["figures"] = write_tables(spec, found)
-        out["left_out"] = left_out(spec, found)
-        if spec.transfer and (written := write_transfer(spec)) is not None:
-            out["transfer"], out["transfer_csv"] = written
+        out.update(write_report(spec, results(spec)))
     return out

@@ -98,6 +98,18 @@ def write_tables(spec: BenchmarkSpec, found: Finished | None = None) -> tuple[Pa
     return md, csv_path, pngs
 
 
+def write_report(spec: BenchmarkSpec, found: Finished) -> dict[str, Any]:
+    """Everything a benchmark writes from the finished runs ``found``: Table 2 and the figures, the
+    folder's runs the table leaves out, and with ``spec.transfer`` the transfer table (when the grid has
+    its source env); the paths and counts, keyed as ``benchmark`` returns them."""
+    out: dict[str, Any] = {}
+    out["table"], out["csv"], out["figures"] = write_tables(spec, found)
+    out["left_out"] = left_out(spec, found)
+    if spec.transfer and (written := write_transfer(spec)) is not None:
+        out["transfer"], out["transfer_csv"] = written
+    return out
+
+
 OURS = ("magac", "magac-dd")
 
 
