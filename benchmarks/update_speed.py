@@ -1,6 +1,6 @@
 """Milliseconds per gradient update: MAGAC configurations against SB3's SAC, in the same process.
 
-    python benchmarks/update_speed.py [--updates 200] [--threads 1]
+    python benchmarks/update_speed.py [--updates 200] [--threads 1] [--env cover-3] [--only "zoo tag"]
 
 SB3 SAC (parameters shared across the agents, batch 128 agent-transitions, [128, 128]) is the baseline;
 each MAGAC row gives its ms/update and the ratio to SAC measured in this run. MAGAC's batch is 128 joint
@@ -18,6 +18,11 @@ from timing import best_ms
 from sb3_magac import MAGAC
 from sb3_magac.wrappers import make_vec_env
 
+# zoo/magac-dd.yml's tag-6v2 entry: the actor follows the local critic alone (decay 1), no critic encoder
+TAG_DD = {"dual_critic": True, "decay": 1.0, "policy_kwargs": {"hidden_dim": 128, "net_arch": [128, 128],
+                                                               "n_graph_layers": 0, "encoder_mode": "separate",
+                                                               "critic_encoder": False}}
+
 
 def ms_per_update(model, updates: int) -> float:
     model.learn(2000)  # fill the buffer, build the logger
@@ -30,6 +35,7 @@ def main() -> None:
     ap.add_argument("--updates", type=int, default=200)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--env", default="cover-3")
+    ap.add_argument("--only", default="", help="run only the MAGAC rows whose name contains this text")
     args = ap.parse_args()
     th.set_num_threads(args.threads)
     env = make_vec_env(args.env, n_envs=1, seed=0)
@@ -50,8 +56,13 @@ def main() -> None:
             "batch_size": 256, "policy_kwargs": {"hidden_dim": 128, "net_arch": [128, 128], "n_graph_layers": 0,
                                                  "encoder_mode": "separate", "critic_aggregation": "attention",
                                                  "critic_graph_layers": 2}},
+        "MAGAC-DD, zoo tag entry (critics on the raw observations, decay 1), batch 128": TAG_DD,
+        "MAGAC-DD, zoo tag entry, train_global_critic=False (the unread global critic skipped)": {
+            **TAG_DD, "train_global_critic": False},
     }
     for name, kwargs in rows.items():
+        if args.only not in name:
+            continue
         model = MAGAC("GraphPolicy", env, learning_starts=500, seed=0, **kwargs)
         ms = ms_per_update(model, args.updates)
         print(f"| {name} | {ms:.2f} | {ms / base:.2f} |", flush=True)

@@ -298,6 +298,40 @@ def test_local_weight_follows_eq12_and_plain_magac_leaves_local_critic_alone() -
         assert p.grad is None and th.equal(p, b)
 
 
+def test_an_unread_global_critic_can_be_skipped_and_the_rest_trains_bit_for_bit(tmp_path: Path) -> None:
+    """MAGAC-DD with decay 1 and critics on the raw observations never reads Q_g: ``train_global_critic=False``
+    leaves the actor, the local critic and their targets exactly as training it does, the global critic at
+    its initialisation; it survives save/load, and any reader of Q_g is named in the refusal."""
+    kwargs = {"dual_critic": True, "decay": 1.0, "policy_kwargs": {**SMALL, "n_graph_layers": 0,
+                                                                   "encoder_mode": "separate",
+                                                                   "critic_encoder": False}}
+    full = small_model(**kwargs)  # each model seeds torch's global generator: one after the other
+    init = copy.deepcopy(full.policy.global_critic.state_dict())
+    full.learn(400)
+    skip = small_model(**kwargs, train_global_critic=False)
+    skip.learn(400)
+    assert skip._n_updates == full._n_updates > 50
+    for part in ("actor", "actor_encoder", "local_critic", "local_critic_target"):
+        a, b = getattr(full.policy, part).state_dict(), getattr(skip.policy, part).state_dict()
+        assert all(th.equal(a[k], b[k]) for k in a), part
+    trained = full.policy.global_critic.state_dict()
+    assert not all(th.equal(trained[k], init[k]) for k in init)
+    assert all(th.equal(v, init[k]) for k, v in skip.policy.global_critic.state_dict().items())
+    assert "train/global_critic_loss" not in skip.logger.name_to_value
+    skip.save(tmp_path / "skip.zip")
+    assert MAGAC.load(tmp_path / "skip.zip").train_global_critic is False
+
+    with pytest.raises(ValueError, match=r"decay=0.999 \(w2=1\) moves the actor over"):
+        small_model(**{**kwargs, "decay": 0.999}, train_global_critic=False)
+    with pytest.raises(ValueError, match="plain MAGAC learns through the global critic alone"):
+        small_model(**{**kwargs, "dual_critic": False}, train_global_critic=False)
+    with pytest.raises(ValueError, match="trains weights the local critic reads"):
+        small_model(dual_critic=True, decay=1.0, train_global_critic=False)  # the critics' shared encoder
+    skip.decay = 0.99  # changed after the constructor: refused before the update, not silently skipped
+    with pytest.raises(ValueError, match="moves the actor over"):
+        skip.train(gradient_steps=1, batch_size=8)
+
+
 def test_per_critic_encoders_feed_each_twin_its_own_features() -> None:
     """share_critic_encoder=False: twin k (global and local) reads encoder k only; both are trained."""
     pk = dict(SMALL, share_critic_encoder=False, encoder_mode="separate")

@@ -140,8 +140,15 @@ tag-3v1: &tag3v1
 #   331.20; 307.22 +- 40.39 over 5, this entry 296.93 +- 64.87); the same with
 #   critic_aggregation attention 288.30; decay 0.999 + detach_others 241.74; learning_rate 0.001 308.04 (seed 0
 #   each); net_arch [128] (MAAC's actor depth) 322.01 +- 66.97 (5 seeds): none closes MAAC's lead at that budget (docs/results.md); not adopted.
+# Since session 50 the global critic is not trained (train_global_critic: false): with decay 1.0 (w1 = 0)
+#   and critic_encoder false nothing reads it, and the actor and local critic train bit for bit as before
+#   (every figure above stands): a 12000-step run (sb3-magac train --algo magac-dd --env tag-6v2 -n 12000
+#   --seed 3 --final-episodes 20 --eval-freq 6000 --eval-episodes 5) gives the same evaluations and 162.00 +-
+#   74.27 either way, training 47 s -> 28 s; an update 41.95 -> 19.75 ms (benchmarks/update_speed.py --env
+#   tag-6v2 --only "zoo tag"; SAC's 9.23 in the same run). The zip's global critic stays at its initialisation.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
+  train_global_critic: false
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
                   critic_encoder: false}

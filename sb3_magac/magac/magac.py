@@ -52,6 +52,13 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         joint batch, each term of eq. 11 then weighting its own batch's entropy (``w1`` and ``w2``).
         ``"per_agent"`` needs the dual critic and a policy whose features read one agent at a time
         (``GraphPolicy`` with ``n_graph_layers=0``).
+    :param train_global_critic: ``False`` skips eqs. 15-16 (the global critic, its target and its update)
+        where nothing reads them: MAGAC-DD with ``decay=1`` (``w1 = 0`` for good, so eq. 11 drops ``Q_g``)
+        and a global critic that shares no weights with the local one (``critic_encoder=False`` or
+        ``encoder_mode="actor"``, and no ``share_critic_layer``). The actor and the local critic then train
+        bit for bit as with ``True`` (no random number is drawn for the global critic) in less time; the
+        saved global critic stays at its initialisation. Default ``True``: the model stays a full MAGAC-DD,
+        whose global critic a later run with ``decay < 1`` can follow.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"GraphPolicy": GraphPolicy}
@@ -63,7 +70,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                  train_freq: int | tuple[int, str] = 1,
                  gradient_steps: int = 1, ent_coef: str | float = 0.02, target_entropy: str | float = "auto",
                  dual_critic: bool = False, decay: float = 0.999, global_reward: str = "team",
-                 detach_others: bool = False, local_batch: str = "joint",
+                 detach_others: bool = False, local_batch: str = "joint", train_global_critic: bool = True,
                  target_update_interval: int = 1, policy_kwargs: dict[str, Any] | None = None,
                  stats_window_size: int = 100, tensorboard_log: str | None = None, verbose: int = 0,
                  seed: int | None = None, device: th.device | str = "auto", _init_setup_model: bool = True) -> None:
@@ -80,6 +87,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         self.ent_coef, self.target_entropy = ent_coef, target_entropy
         self.dual_critic, self.decay, self.global_reward = dual_critic, decay, global_reward
         self.detach_others, self.local_batch = detach_others, local_batch
+        self.train_global_critic = train_global_critic
         self.target_update_interval = target_update_interval
         self.local_weight = 1.0 if dual_critic else 0.0  # w2 (eq. 12); w1 = 1 - w2
         super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, buffer_size=buffer_size,
@@ -96,6 +104,27 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                              f"too (n_graph_layers={self.policy.n_graph_layers}; MASAC's concatenation always): "
                              "use GraphPolicy with n_graph_layers=0 (the global critic's graph, critic_graph_layers, "
                              "stays) or local_batch='joint'")
+        self._check_global_critic_unread()
+
+    def _check_global_critic_unread(self) -> None:
+        """``train_global_critic=False`` only where eq. 11 never reads ``Q_g`` and its loss trains no weight that
+        the actor or the local critic reads; otherwise skipping eqs. 15-16 would change the algorithm."""
+        if self.train_global_critic:
+            return
+        reasons = []
+        if not self.dual_critic:
+            reasons.append("plain MAGAC learns through the global critic alone (dual_critic=False)")
+        if self.decay != 1.0 or self.local_weight != 1.0:
+            reasons.append(f"decay={self.decay} (w2={self.local_weight:g}) moves the actor over to the global "
+                           "critic (eq. 12)")
+        if self.policy.global_critic_shares_weights:
+            reasons.append("the global critic's loss trains weights the local critic reads (the critics' shared "
+                           "encoder, critic_encoder=True with encoder_mode 'critic' or 'separate', or "
+                           "share_critic_layer=True)")
+        if reasons:
+            raise ValueError("train_global_critic=False skips a global critic that something reads: "
+                             + "; ".join(reasons) + ". Keep train_global_critic=True, or use dual_critic=True, "
+                             "decay=1.0 and policy_kwargs critic_encoder=False")
 
     @property
     def global_weight(self) -> float:
@@ -105,8 +134,10 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
     def train(self, gradient_steps: int, batch_size: int = 128) -> None:
         """``gradient_steps`` updates of eqs. 9-16 on joint batches of ``batch_size`` (time, copy) samples
         (and, with ``local_batch="per_agent"``, per-agent batches for the local terms)."""
+        self._check_global_critic_unread()  # decay or dual_critic may have been changed since the constructor
         self.policy.set_training_mode(True)
         p = self.policy
+        train_g = self.train_global_critic
         optimizers = [p.actor_optimizer, p.critic_optimizer] + ([self.ent_coef_optimizer] if self.ent_coef_optimizer
                                                                  else [])
         self._update_learning_rate(optimizers)
@@ -137,9 +168,9 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
             with th.no_grad():
                 a_next, log_next = p.actor.action_log_prob(p.actor_features(next_obs))  # a' ~ pi(.|s'_i)
                 s_next = p.target_features(next_obs)
-                # eq. 16: y_g = r_g + gamma [min_k Qbar_g^k(s'_i, a') - alpha log pi(a'_i|s'_i)]
-                q_g_next = p.global_critic_target(s_next, a_next).min(dim=0).values  # (B, N)
-                y_g = r_g + self.gamma * (1.0 - data.dones) * (q_g_next - alpha * log_next)
+                if train_g:  # eq. 16: y_g = r_g + gamma [min_k Qbar_g^k(s'_i, a') - alpha log pi(a'_i|s'_i)]
+                    q_g_next = p.global_critic_target(s_next, a_next).min(dim=0).values  # (B, N)
+                    y_g = r_g + self.gamma * (1.0 - data.dones) * (q_g_next - alpha * log_next)
                 if self.dual_critic:
                     if local is not data:
                         a_next, log_next = p.actor.action_log_prob(p.actor_features(local.next_observations))
@@ -149,10 +180,13 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                     y_i = local.individual_rewards + self.gamma * (1.0 - local.dones) * (q_i_next - alpha * log_next)
 
             # eq. 15 (global) and eq. 13 (local): squared TD errors, one per twin critic
-            critic_loss = global_loss = 0.5 * sum(F.mse_loss(q, y_g) for q in p.global_critic(s, actions))
+            critic_loss = 0.0
+            if train_g:
+                critic_loss = global_loss = 0.5 * sum(F.mse_loss(q, y_g) for q in p.global_critic(s, actions))
+                logs["global_critic_loss"].append(global_loss.item())
             if self.dual_critic:  # plain MAGAC: the local critic is neither trained nor used
                 local_loss = 0.5 * sum(F.mse_loss(q, y_i) for q in p.local_critic(s_l, local.actions))
-                critic_loss = global_loss + local_loss
+                critic_loss = critic_loss + local_loss
                 logs["local_critic_loss"].append(local_loss.item())
             p.critic_optimizer.zero_grad()
             critic_loss.backward()
@@ -182,12 +216,12 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                 self.local_weight *= self.decay
             if step % self.target_update_interval == 0:
                 polyak_update(p.encoder.parameters(), p.encoder_target.parameters(), self.tau)
-                polyak_update(p.global_critic.parameters(), p.global_critic_target.parameters(), self.tau)
+                if train_g:
+                    polyak_update(p.global_critic.parameters(), p.global_critic_target.parameters(), self.tau)
                 if self.dual_critic:
                     polyak_update(p.local_critic.parameters(), p.local_critic_target.parameters(), self.tau)
 
             logs["actor_loss"].append(actor_loss.item())
-            logs["global_critic_loss"].append(global_loss.item())
             logs["ent_coef"].append(float(alpha))
 
         self.logger.record("train/local_weight", self.local_weight)

@@ -274,6 +274,14 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         graph layer in the encoders), so a batch may mix steps across agents (``local_batch="per_agent"``)."""
         return self.n_graph_layers == 0
 
+    @property
+    def global_critic_shares_weights(self) -> bool:
+        """Whether the global critic's loss (eq. 15) trains weights that the local critic or the actor read:
+        the critics' shared encoder (trained by the critic losses unless ``encoder_mode="actor"``; with
+        ``critic_encoder=False`` there is none) or, with ``share_critic_layer``, the local critics' first layer."""
+        shared_encoder = self.critic_encoder and self.encoder_mode != "actor"
+        return shared_encoder or self.share_critic_layer
+
     def frozen_critics(self) -> contextlib.AbstractContextManager[None]:
         """No weight gradients for the critics inside (the actor loss needs only ``dQ/da``)."""
         return frozen([self.local_critic, self.global_critic])
