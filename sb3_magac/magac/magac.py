@@ -123,8 +123,9 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                            "share_critic_layer=True)")
         if reasons:
             raise ValueError("train_global_critic=False skips a global critic that something reads: "
-                             + "; ".join(reasons) + ". Keep train_global_critic=True, or use dual_critic=True, "
-                             "decay=1.0 and policy_kwargs critic_encoder=False")
+                             + "; ".join(reasons) + ". Set train_global_critic=True (on the command line "
+                             "-params train_global_critic:true), or use dual_critic=True, decay=1.0 and "
+                             "policy_kwargs critic_encoder=False")
 
     @property
     def global_weight(self) -> float:
