@@ -15,7 +15,7 @@ import torch as th
 from stable_baselines3 import SAC
 from timing import best_ms
 
-from sb3_magac import MAGAC
+from sb3_magac import MAAC, MAGAC
 from sb3_magac.wrappers import make_vec_env
 
 # zoo/magac-dd.yml's tag-6v2 entry: the actor follows the local critic alone (decay 1), no critic encoder
@@ -35,7 +35,7 @@ def main() -> None:
     ap.add_argument("--updates", type=int, default=200)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--env", default="cover-3")
-    ap.add_argument("--only", default="", help="run only the MAGAC rows whose name contains this text")
+    ap.add_argument("--only", default="", help="run only the rows (after SAC) whose name contains this text")
     args = ap.parse_args()
     th.set_num_threads(args.threads)
     env = make_vec_env(args.env, n_envs=1, seed=0)
@@ -60,10 +60,13 @@ def main() -> None:
         "MAGAC-DD, zoo tag entry, train_global_critic=False (the unread global critic skipped)": {
             **TAG_DD, "train_global_critic": False},
     }
-    for name, kwargs in rows.items():
+    models = {name: (MAGAC, "GraphPolicy", kwargs) for name, kwargs in rows.items()}
+    # zoo/maac.yml's tag entries: the attention critic (4 heads, H=128), a [128] actor, batch 128 joint
+    models["MAAC, zoo tag entry (attention critic, H=128, 4 heads), batch 128"] = (MAAC, "MAACPolicy", {})
+    for name, (algo, policy, kwargs) in models.items():
         if args.only not in name:
             continue
-        model = MAGAC("GraphPolicy", env, learning_starts=500, seed=0, **kwargs)
+        model = algo(policy, env, learning_starts=500, seed=0, **kwargs)
         ms = ms_per_update(model, args.updates)
         print(f"| {name} | {ms:.2f} | {ms / base:.2f} |", flush=True)
 
