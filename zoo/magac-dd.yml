@@ -140,6 +140,8 @@ tag-3v1: &tag3v1
 #   331.20; 307.22 +- 40.39 over 5, this entry 296.93 +- 64.87); the same with
 #   critic_aggregation attention 288.30; decay 0.999 + detach_others 241.74; learning_rate 0.001 308.04 (seed 0
 #   each); net_arch [128] (MAAC's actor depth) 322.01 +- 66.97 (5 seeds): none closes MAAC's lead at that budget (docs/results.md); not adopted.
+#   Session 50: MAAC's leaky ReLU + PyTorch's default init (activation_fn leaky_relu, encoder_init default)
+#   302.34 +- 56.23 (5 seeds); gradient_steps 2 306.42, 265.50 (seeds 0, 1): not adopted either.
 # Since session 50 the global critic is not trained (train_global_critic: false): with decay 1.0 (w1 = 0)
 #   and critic_encoder false nothing reads it, and the actor and local critic train bit for bit as before
 #   (every figure above stands): a 12000-step run (sb3-magac train --algo magac-dd --env tag-6v2 -n 12000
