@@ -6,6 +6,7 @@ import copy
 import importlib
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -301,14 +302,18 @@ def test_local_weight_follows_eq12_and_plain_magac_leaves_local_critic_alone() -
 def test_an_unread_global_critic_can_be_skipped_and_the_rest_trains_bit_for_bit(tmp_path: Path) -> None:
     """MAGAC-DD with decay 1 and critics on the raw observations never reads Q_g: ``train_global_critic=False``
     leaves the actor, the local critic and their targets exactly as training it does, the global critic at
-    its initialisation; it survives save/load, and any reader of Q_g is named in the refusal."""
+    its initialisation; it survives save/load, any reader of Q_g is named in the refusal, and training the
+    unread critic gets a hint."""
     kwargs = {"dual_critic": True, "decay": 1.0, "policy_kwargs": {**SMALL, "n_graph_layers": 0,
                                                                    "encoder_mode": "separate",
                                                                    "critic_encoder": False}}
-    full = small_model(**kwargs)  # each model seeds torch's global generator: one after the other
+    with pytest.warns(UserWarning, match="trains a global critic that nothing reads"):
+        full = small_model(**kwargs)  # each model seeds torch's global generator: one after the other
     init = copy.deepcopy(full.policy.global_critic.state_dict())
     full.learn(400)
-    skip = small_model(**kwargs, train_global_critic=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # skipped: no hint
+        skip = small_model(**kwargs, train_global_critic=False)
     skip.learn(400)
     assert skip._n_updates == full._n_updates > 50
     for part in ("actor", "actor_encoder", "local_critic", "local_critic_target"):

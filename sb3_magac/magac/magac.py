@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, ClassVar
 
 import torch as th
@@ -104,28 +105,39 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                              f"too (n_graph_layers={self.policy.n_graph_layers}; MASAC's concatenation always): "
                              "use GraphPolicy with n_graph_layers=0 (the global critic's graph, critic_graph_layers, "
                              "stays) or local_batch='joint'")
-        self._check_global_critic_unread()
+        self._check_global_critic_unread(hint=True)
 
-    def _check_global_critic_unread(self) -> None:
-        """``train_global_critic=False`` only where eq. 11 never reads ``Q_g`` and its loss trains no weight that
-        the actor or the local critic reads; otherwise skipping eqs. 15-16 would change the algorithm."""
-        if self.train_global_critic:
-            return
-        reasons = []
+    def _global_critic_readers(self) -> list[str]:
+        """What reads ``Q_g`` or is trained through eq. 15: empty where the global critic is dead weight."""
+        readers = []
         if not self.dual_critic:
-            reasons.append("plain MAGAC learns through the global critic alone (dual_critic=False)")
+            readers.append("plain MAGAC learns through the global critic alone (dual_critic=False)")
         if self.decay != 1.0 or self.local_weight != 1.0:
-            reasons.append(f"decay={self.decay} (w2={self.local_weight:g}) moves the actor over to the global "
+            readers.append(f"decay={self.decay} (w2={self.local_weight:g}) moves the actor over to the global "
                            "critic (eq. 12)")
         if self.policy.global_critic_shares_weights:
-            reasons.append("the global critic's loss trains weights the local critic reads (the critics' shared "
+            readers.append("the global critic's loss trains weights the local critic reads (the critics' shared "
                            "encoder, critic_encoder=True with encoder_mode 'critic' or 'separate', or "
                            "share_critic_layer=True)")
-        if reasons:
-            raise ValueError("train_global_critic=False skips a global critic that something reads: "
-                             + "; ".join(reasons) + ". Set train_global_critic=True (on the command line "
-                             "-params train_global_critic:true), or use dual_critic=True, decay=1.0 and "
-                             "policy_kwargs critic_encoder=False")
+        return readers
+
+    def _check_global_critic_unread(self, hint: bool = False) -> None:
+        """``train_global_critic=False`` only where eq. 11 never reads ``Q_g`` and its loss trains no weight that
+        the actor or the local critic reads; otherwise skipping eqs. 15-16 would change the algorithm. With
+        ``hint``, a global critic trained where nothing reads it gets a warning that says how to skip it."""
+        readers = self._global_critic_readers()
+        if not self.train_global_critic:
+            if readers:
+                raise ValueError("train_global_critic=False skips a global critic that something reads: "
+                                 + "; ".join(readers) + ". Set train_global_critic=True (on the command line "
+                                 "-params train_global_critic:true), or use dual_critic=True, decay=1.0 and "
+                                 "policy_kwargs critic_encoder=False")
+        elif hint and not readers:
+            warnings.warn("MAGAC-DD trains a global critic that nothing reads (decay=1.0 keeps w1 = 0 and the "
+                          "critics share no weights): train_global_critic=False skips it, with the same actor "
+                          "and local critic bit for bit, in about half the update time on tag-6v2 "
+                          "(benchmarks/update_speed.py). Keep it if a later run with decay < 1 is to follow it.",
+                          UserWarning, stacklevel=3)
 
     @property
     def global_weight(self) -> float:
