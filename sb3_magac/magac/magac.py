@@ -112,7 +112,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         readers = []
         if not self.dual_critic:
             readers.append("plain MAGAC learns through the global critic alone (dual_critic=False)")
-        if self.decay != 1.0 or self.local_weight != 1.0:
+        elif self.decay != 1.0 or self.local_weight != 1.0:
             readers.append(f"decay={self.decay} (w2={self.local_weight:g}) moves the actor over to the global "
                            "critic (eq. 12)")
         if self.policy.global_critic_shares_weights:
