@@ -64,8 +64,8 @@ tag-3v1: &tag3v1
 #   docs/results.md): 837.54, 861.66 (849.60 +- 153.24); the paper's Table 1 (the entry before) 236.12 +-
 #   21.63 (3 seeds, session 12).
 # At the paper's budget (sb3-magac benchmark --algos maac --envs tag-6v2 --seeds 0 1 --budget paper, session 49;
-#   seed 1 in session 50): 884.46, 1037.04 (960.75 over 2 seeds), 137-330 below every seed of MAGAC-DD's and
-#   SAC's 5 (docs/results.md).
+#   seeds 1-2 in session 50, the same command with --seeds 0 1 2): 884.46, 1037.04, 931.62 = 951.04 +- 194.08,
+#   below every seed of MAGAC-DD's and SAC's 5 (docs/results.md).
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
