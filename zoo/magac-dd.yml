@@ -147,7 +147,8 @@ tag-3v1: &tag3v1
 #   (every figure above stands): a 12000-step run (sb3-magac train --algo magac-dd --env tag-6v2 -n 12000
 #   --seed 3 --final-episodes 20 --eval-freq 6000 --eval-episodes 5) gives the same evaluations and 162.00 +-
 #   74.27 either way, training 47 s -> 28 s; an update 41.95 -> 19.75 ms (benchmarks/update_speed.py --env
-#   tag-6v2 --only "zoo tag"; SAC's 9.23 in the same run). The zip's global critic stays at its initialisation.
+#   tag-6v2 --only "zoo tag", beside two runs; SAC's 9.23 in the same run; idle: 28.47 -> 13.78 ms). Session
+#   48's seed 3 at 1000 episodes reruns bit for bit (277.14) in 262 s. The zip's global critic stays at its init.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
