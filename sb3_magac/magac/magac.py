@@ -125,6 +125,8 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         """``train_global_critic=False`` only where eq. 11 never reads ``Q_g`` and its loss trains no weight that
         the actor or the local critic reads; otherwise skipping eqs. 15-16 would change the algorithm. With
         ``hint``, a global critic trained where nothing reads it gets a warning that says how to skip it."""
+        if self.train_global_critic and not hint:  # train()'s check, once per call: nothing to look at
+            return
         readers = self._global_critic_readers()
         if not self.train_global_critic:
             if readers:
