@@ -206,19 +206,25 @@ def test_a_scenario_id_makes_the_env_as_sb3_does_with_a_gym_id(algo: type, tmp_p
         algo(policy, "cover3")
 
 
-@pytest.mark.parametrize(("dual", "decay", "local_batch"), [(True, 0.999, "joint"), (False, 0.999, "joint"),
-                                                           (True, 1.0, "joint"), (True, 0.999, "per_agent"),
-                                                           (True, 1.0, "per_agent")])
-def test_train_losses_are_the_papers_equations(dual: bool, decay: float, local_batch: str) -> None:
+@pytest.mark.parametrize(("dual", "decay", "local_batch", "n_step"),
+                         [(True, 0.999, "joint", False), (False, 0.999, "joint", False), (True, 1.0, "joint", False),
+                          (True, 0.999, "per_agent", False), (True, 1.0, "per_agent", False),
+                          (True, 0.999, "per_agent", True)])
+def test_train_losses_are_the_papers_equations(dual: bool, decay: float, local_batch: str, n_step: bool) -> None:
     """One update against eqs. 9-16 written out; ``decay=1`` (w1 = 0) takes the path that skips Q_g in eq. 11.
     ``local_batch="per_agent"``: eqs. 13-14 and eq. 10's term on their own batch, eq. 11 as the sum of
-    ``w1 (alpha log pi - Q_g)`` on the joint batch and ``w2 (alpha log pi - Q_i)`` on the per-agent one."""
+    ``w1 (alpha log pi - Q_g)`` on the joint batch and ``w2 (alpha log pi - Q_i)`` on the per-agent one.
+    ``n_step``: n-step samples, each bootstrapped with its own ``gamma^m`` (a row's, or an agent's)."""
     per_agent = local_batch == "per_agent"
     model = small_model(dual_critic=dual, ent_coef=0.05, gamma=0.9, decay=decay, local_batch=local_batch,
                         policy_kwargs={**SMALL, "n_graph_layers": 0} if per_agent else dict(SMALL))
     model.learn(110)  # sets up the logger; learning_starts=100 -> at most a few updates
     data = fixed_batch(model)
     local = fixed_batch(model, seed=2, per_agent=True) if per_agent else data
+    if n_step:  # gamma^m, m = 1..3 steps summed
+        g = th.Generator().manual_seed(3)
+        data = data._replace(discounts=0.9 ** th.randint(1, 4, data.dones.shape, generator=g).float())
+        local = local._replace(discounts=0.9 ** th.randint(1, 4, local.dones.shape, generator=g).float())
     model.replay_buffer.sample = lambda *a, **k: data  # type: ignore[method-assign]
     model.replay_buffer.sample_per_agent = lambda *a, **k: local  # type: ignore[method-assign]
     pre = copy.deepcopy(model.policy)
@@ -240,7 +246,8 @@ def test_train_losses_are_the_papers_equations(dual: bool, decay: float, local_b
             targets.append((pre.encoder_target(batch.next_observations), a_next, log_next))
 
         def loss(critic, target, r, batch, s, s_next, a_next, log_next):
-            y = r + gamma * (1 - batch.dones) * (target(s_next, a_next).min(0).values - alpha * log_next)  # 14, 16
+            discount = gamma if batch.discounts is None else batch.discounts  # gamma^m for n-step samples
+            y = r + discount * (1 - batch.dones) * (target(s_next, a_next).min(0).values - alpha * log_next)  # 14, 16
             return sum(0.5 * ((q - y) ** 2).mean() for q in critic(s, batch.actions))  # eqs. 13 / 15
 
         want_g = loss(pre.global_critic, pre.global_critic_target, data.team_rewards, data, s, *targets[0])

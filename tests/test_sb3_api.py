@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch as th
+from gymnasium import spaces
+from helpers import fixed_batch
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.evaluation import evaluate_policy
@@ -391,3 +393,100 @@ def test_set_env_and_load_warn_with_the_saved_settings(tmp_path: Path) -> None:
             MAGAC.load(tmp_path / f"m{dual}.zip", env=shaped())
         names = [(w.category, Path(w.filename).name) for w in got if issubclass(w.category, RewardConfigWarning)]
         assert names == ([(RewardConfigWarning, Path(__file__).name)] * 2 if warns else []), names
+
+
+def reference_n_step(buf: MultiAgentReplayBuffer, t: int, c: int, n: int, gamma: float) -> dict[str, np.ndarray]:
+    """One n-step transition from row ``t`` of copy ``c``, step by step: sum the rewards until the copy's
+    episode ends, the newest row is reached or n steps are in; bootstrap from where it stopped."""
+    newest = (buf.pos - 1) % buf.buffer_size
+    sums = {k: np.zeros(buf.n_agents, np.float64) for k in ("rewards", "team_rewards", "individual_rewards")}
+    row = t
+    for k in range(n):
+        for key in sums:
+            sums[key] += gamma ** k * getattr(buf, key)[row, c]
+        if buf.dones[row, c] or buf.timeouts[row, c] or row == newest or k == n - 1:
+            break
+        row = (row + 1) % buf.buffer_size
+    return {**sums, "next_observations": buf.next_observations[row, c], "discounts": gamma ** (k + 1),
+            "dones": buf.dones[row, c] * (1 - buf.timeouts[row, c])}
+
+
+@pytest.mark.parametrize("steps", [7, 13])  # 7: a partly filled buffer; 13: full and wrapped (pos 3)
+def test_n_step_samples_sum_each_copys_rewards_up_to_its_episode_end(steps: int) -> None:
+    """``n_steps=3`` samples, joint and per agent, against a step-by-step reference: the sums stop at a
+    termination, at a step-limit timeout (bootstrapped), at the newest row (the next row is older data), and
+    wrap around a full buffer; one-step samples have no ``discounts``."""
+    n, gamma, space = 3, 0.9, spaces.Box(-1, 1, (2,), np.float32)
+    buf = MultiAgentReplayBuffer(10 * 4, space, space, device="cpu", n_envs=4, n_agents=2, n_steps=n, gamma=gamma)
+    rng = np.random.default_rng(0)
+    for step in range(steps):
+        end = {2: (True, False), 5: (True, True), 9: (True, False)}.get(step, (False, False))  # copy 0's ends
+        infos = [{"team_reward": rng.normal(), "individual_reward": rng.normal(), "TimeLimit.truncated": end[1]}
+                 for _ in range(2)] + [{"team_reward": rng.normal(), "individual_reward": rng.normal()}] * 2
+        buf.add(rng.normal(size=(4, 2)), rng.normal(size=(4, 2)), rng.uniform(-1, 1, (4, 2)), rng.normal(size=4),
+                np.array([end[0]] * 2 + [False] * 2), infos)
+    rows = buf.buffer_size if buf.full else buf.pos
+    t, c = np.meshgrid(np.arange(rows), np.arange(2), indexing="ij")
+    t, c = t.ravel(), c.ravel()
+    joint = buf._get_samples(t, copies=c)
+    assert joint.discounts.shape == (len(t), 1) and joint.rewards.shape == (len(t), 2)
+    for b in range(len(t)):
+        want = reference_n_step(buf, t[b], c[b], n, gamma)
+        for key, value in want.items():
+            got = getattr(joint, key)[b].numpy()
+            np.testing.assert_allclose(got, np.broadcast_to(value, got.shape), rtol=1e-5, atol=1e-6, err_msg=key)
+    assert 0 < float(joint.dones.sum()) < len(t) and len(set(joint.discounts.flatten().tolist())) == n
+    # per agent: agent j of row b from its own (step, copy), each summed as the reference sums it
+    ts, cs = rng.integers(0, rows, (64, 2)), rng.integers(0, 2, (64, 2))
+    per = buf._get_samples(ts, copies=cs)
+    assert per.dones.shape == per.discounts.shape == (64, 2)
+    for b in range(64):
+        for j in range(2):
+            want = reference_n_step(buf, ts[b, j], cs[b, j], n, gamma)
+            for key in ("individual_rewards", "next_observations"):
+                np.testing.assert_allclose(getattr(per, key)[b, j].numpy(), want[key][j], rtol=1e-5, atol=1e-6)
+            assert float(per.discounts[b, j]) == pytest.approx(want["discounts"])
+    buf.n_steps = 1
+    assert buf.sample(8).discounts is None
+
+
+@pytest.mark.parametrize("name", ["magac-dd", "maac", "maddpg", "masac"])
+def test_the_n_step_discount_multiplies_the_bootstrapped_value(name: str, tmp_path: Path) -> None:
+    """Each algorithm's TD targets take the sample's ``discounts`` in place of gamma: an update on a batch
+    with ``discounts = gamma`` is the one-step update and one with ``discounts = 0`` the update with every
+    sample terminal, weight for weight (and differs from the one-step update); ``n_steps`` trains on the
+    buffer's n-step samples, saves and loads, and a bad value is refused."""
+    from sb3_magac.hyperparams import ALGOS
+
+    algo, policy = ALGOS[name]
+    extra = {"dual_critic": True} if name in ("magac-dd", "masac") else {}
+
+    def make(**kwargs):
+        return algo(policy, make_vec_env("cover-3", n_envs=2, seed=0), seed=0, learning_starts=60, gamma=0.9,
+                    **extra, **kwargs)
+
+    def updated(data) -> list[th.Tensor]:
+        model = make()
+        model.learn(80)  # sets up the logger
+        model.replay_buffer.sample = lambda *a, **k: data  # type: ignore[method-assign]
+        th.manual_seed(5)
+        model.train(gradient_steps=2, batch_size=8)
+        return [p.detach().clone() for p in model.policy.parameters()]
+
+    data = fixed_batch(make())
+    ones, one_step = th.ones_like(data.dones), updated(data)
+    for x, y in zip(updated(data._replace(discounts=0.9 * ones)), one_step, strict=True):
+        th.testing.assert_close(x, y)
+    no_bootstrap = updated(data._replace(discounts=0 * ones))
+    for x, y in zip(no_bootstrap, updated(data._replace(dones=ones)), strict=True):
+        th.testing.assert_close(x, y)
+    assert any(not th.equal(x, y) for x, y in zip(no_bootstrap, one_step, strict=True))
+    model = make(n_steps=3)
+    model.learn(300)
+    assert model.replay_buffer.n_steps == 3 and model.replay_buffer.sample(4).discounts.shape == (4, 1)
+    model.save(tmp_path / "m.zip")
+    loaded = algo.load(tmp_path / "m.zip", env=make_vec_env("cover-3", n_envs=2, seed=1))
+    assert loaded.n_steps == 3 and loaded.replay_buffer.n_steps == 3 and loaded.replay_buffer.gamma == 0.9
+    for bad in (0, 2.5, True):
+        with pytest.raises(ValueError, match="n_steps must be a whole number of env steps >= 1"):
+            make(n_steps=bad)

@@ -21,6 +21,9 @@ class MultiAgentReplayBufferSamples(NamedTuple):
     rewards: th.Tensor  # (B, N): the VecEnv reward of each agent
     team_rewards: th.Tensor  # (B, N): each agent's team reward (global critic)
     individual_rewards: th.Tensor  # (B, N): each agent's individual reward (local critic)
+    #: with ``n_steps > 1``: gamma^k per row (or per agent-transition), k the steps summed into the rewards
+    #: (fewer than n where the episode ends); ``None`` with one step, where the targets multiply by gamma
+    discounts: th.Tensor | None = None
 
 
 class MultiAgentReplayBuffer(ReplayBuffer):
@@ -33,19 +36,32 @@ class MultiAgentReplayBuffer(ReplayBuffer):
     reward, team and individual reward) plus ``8 / N`` bytes for the joint done and timeout flags: about
     179 bytes on cover-3 (D=18, A=5), so the paper's 1e6 buffer takes 179 MB.
 
+    With ``n_steps = n > 1`` a sample is an n-step transition, as SB3's ``NStepReplayBuffer`` makes them:
+    its three rewards are ``sum_{k<m} gamma^k r_{t+k}``, its next observation and done those of step
+    ``t+m-1`` and its ``discounts`` ``gamma^m``, where ``m <= n`` stops at the copy's first episode end (a
+    termination or a step-limit timeout) or at the newest stored step. The targets then read
+    ``y = R + discounts * (1 - d) * [...]`` in place of eqs. 14 and 16's ``r + gamma (1 - d) [...]``.
+
     :param n_agents: agents per copy (N); ``n_envs`` must be a multiple of it.
+    :param n_steps: steps per sampled transition (1: the one-step transitions of the paper).
+    :param gamma: the discount of the n-step sums (the algorithm's ``gamma``; unused with one step).
     """
+
+    # class defaults: a buffer pickled before n-step returns existed loads as a one-step buffer
+    n_steps: int = 1
+    gamma: float = 0.99
 
     def __init__(self, buffer_size: int, observation_space: spaces.Space, action_space: spaces.Space,
                  device: th.device | str = "auto", n_envs: int = 1, optimize_memory_usage: bool = False,
-                 handle_timeout_termination: bool = True, n_agents: int = 1) -> None:
+                 handle_timeout_termination: bool = True, n_agents: int = 1, n_steps: int = 1,
+                 gamma: float = 0.99) -> None:
         if optimize_memory_usage:
             raise ValueError("MultiAgentReplayBuffer does not support optimize_memory_usage=True")
         if n_envs % n_agents:
             raise ValueError(f"{n_envs} slots are not a whole number of copies of {n_agents} agents")
         # BaseBuffer, not ReplayBuffer.__init__: that would allocate per-slot arrays we do not use
         BaseBuffer.__init__(self, buffer_size, observation_space, action_space, device, n_envs=n_envs)
-        self.n_agents = n_agents
+        self.n_agents, self.n_steps, self.gamma = n_agents, n_steps, gamma
         self.n_copies = n_envs // n_agents
         self.buffer_size = max(buffer_size // n_envs, 1)
         self.optimize_memory_usage = False
@@ -136,6 +152,8 @@ class MultiAgentReplayBuffer(ReplayBuffer):
             raise ValueError("VecNormalize is not supported with the joint replay buffer")
         if copies is None:
             copies = np.random.randint(0, self.n_copies, size=len(batch_inds))
+        if self.n_steps > 1:
+            return self._n_step_samples(batch_inds, copies)
         done = self.dones[batch_inds, copies] * (1.0 - self.timeouts[batch_inds, copies])
         if batch_inds.ndim == 1:
             idx: tuple[np.ndarray, ...] = (batch_inds, copies)
@@ -145,3 +163,34 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         data = (self.observations[idx], self.actions[idx], self.next_observations[idx], done,
                 self.rewards[idx], self.team_rewards[idx], self.individual_rewards[idx])
         return MultiAgentReplayBufferSamples(*(th.as_tensor(x, device=self.device) for x in data))
+
+    def _n_step_samples(self, batch_inds: np.ndarray, copies: np.ndarray) -> MultiAgentReplayBufferSamples:
+        """``_get_samples`` with ``n_steps > 1``: the class docstring's n-step transitions, computed at sampling
+        time from the one-step rows (no extra memory), for joint ``(B,)`` or per-agent ``(B, N)`` indices."""
+        steps = np.arange(self.n_steps)
+        seq = (batch_inds[..., None] + steps) % self.buffer_size  # (..., n): the rows each sample sums over
+        seq_copies = copies[..., None]
+        # a sequence stops at its copy's first episode end, and at the newest row (the next row is older data)
+        newest = (self.pos - 1) % self.buffer_size
+        ends = (self.dones[seq, seq_copies] + self.timeouts[seq, seq_copies] > 0) | (seq == newest)
+        last = np.where(ends.any(axis=-1), ends.argmax(axis=-1), self.n_steps - 1)  # (...,): m - 1
+        weights = (steps <= last[..., None]) * self.gamma ** steps.astype(np.float32)  # gamma^k, 0 from step m on
+        end_rows = (batch_inds + last) % self.buffer_size
+        done = self.dones[end_rows, copies] * (1.0 - self.timeouts[end_rows, copies])
+        discounts = (self.gamma ** (last + 1.0)).astype(np.float32)
+        if batch_inds.ndim == 1:  # joint rows: rewards (B, n, N), weighted over the n steps
+            idx: tuple[np.ndarray, ...] = (batch_inds, copies)
+            end_idx: tuple[np.ndarray, ...] = (end_rows, copies)
+            returns = [np.einsum("bkn,bk->bn", arr[seq, seq_copies], weights) for arr in self._reward_arrays()]
+            done, discounts = done[:, None], discounts[:, None]
+        else:  # per agent: agent j of row b sums its own steps, (B, N, n)
+            agents = np.arange(self.n_agents)[None, :]
+            idx, end_idx = (batch_inds, copies, agents), (end_rows, copies, agents)
+            returns = [(arr[seq, seq_copies, agents[..., None]] * weights).sum(axis=-1)
+                       for arr in self._reward_arrays()]
+        data = (self.observations[idx], self.actions[idx], self.next_observations[end_idx], done, *returns, discounts)
+        return MultiAgentReplayBufferSamples(*(th.as_tensor(np.asarray(x, np.float32), device=self.device)
+                                               for x in data))
+
+    def _reward_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.rewards, self.team_rewards, self.individual_rewards

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
+import torch as th
 from gymnasium import spaces
 from pettingzoo.utils.env import AECEnv, ParallelEnv
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
@@ -29,7 +30,7 @@ from stable_baselines3.common.type_aliases import GymEnv, RolloutReturn, TrainFr
 from stable_baselines3.common.utils import check_for_correct_spaces
 from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 
-from .buffers import MultiAgentReplayBuffer
+from .buffers import MultiAgentReplayBuffer, MultiAgentReplayBufferSamples
 from .inputs import RewardConfigWarning, SlotObservation, check_policy_kwargs, unread_reward
 
 SelfMultiAgentAlgorithm = TypeVar("SelfMultiAgentAlgorithm", bound="MultiAgentOffPolicyAlgorithm")
@@ -156,12 +157,16 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
                 policy_kwargs.setdefault("n_agents", self.layout.num_agents)
             if _init_setup_model:  # load() warns once the saved settings are in (a dual critic reads more)
                 self._warn_unread_reward(env, stacklevel=4)
+        n_steps = kwargs.pop("n_steps", 1)  # SB3's n-step returns, in the joint buffer (SB3 would ignore it)
+        if isinstance(n_steps, bool) or not isinstance(n_steps, int | np.integer) or n_steps < 1:
+            raise ValueError(f"n_steps must be a whole number of env steps >= 1 (1: one-step targets), got {n_steps!r}")
         batch_size = kwargs.get("batch_size", 256)
         if isinstance(batch_size, bool) or not isinstance(batch_size, int | np.integer) or batch_size < 1:
             raise ValueError(f"batch_size must be a whole number of joint samples >= 1, got {batch_size!r}")
         super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, support_multi_env=True,
                          monitor_wrapper=False, supported_action_spaces=(spaces.Box,),
                          replay_buffer_class=MultiAgentReplayBuffer, **kwargs)
+        self.n_steps = int(n_steps)
         if _init_setup_model:
             self._setup_model()
 
@@ -277,9 +282,11 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
             self.layout = AgentLayout.of(self.env)
             self._check_layout(self.layout)
         self.replay_buffer_class = MultiAgentReplayBuffer
-        self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_agents": self.layout.num_agents}
+        self.replay_buffer_kwargs = self._buffer_kwargs(self.layout)
         check_policy_kwargs(self.policy_class, self.policy_kwargs)
-        super()._setup_model()
+        with warnings.catch_warnings():  # SB3 warns that its own n-step buffer is not used: ours sums them
+            warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored because a custom `replay_buffer")
+            super()._setup_model()
         if self.train_freq.unit == TrainFrequencyUnit.EPISODE and self.n_envs > 1:
             k = self.train_freq.frequency
             raise ValueError(f"train_freq ({k}, 'episode'): SB3 trains every N episodes only on a VecEnv of one "
@@ -310,10 +317,20 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
                           stacklevel=2)
             self.replay_buffer = MultiAgentReplayBuffer(
                 self.buffer_size, self.observation_space, self.action_space, device=self.device,
-                n_envs=env.num_envs, n_agents=layout.num_agents)
+                n_envs=env.num_envs, **self._buffer_kwargs(layout))
         self.n_envs, self.env, self.layout = env.num_envs, env, layout
-        self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_agents": layout.num_agents}
+        self.replay_buffer_kwargs = self._buffer_kwargs(layout)
         self.policy.set_agent_layout(layout.agent_classes)
+
+    def _buffer_kwargs(self, layout: AgentLayout) -> dict[str, Any]:
+        """The joint buffer's arguments for ``layout``: its N and the model's n-step setting."""
+        return {**self.replay_buffer_kwargs, "n_agents": layout.num_agents,
+                "n_steps": getattr(self, "n_steps", 1), "gamma": self.gamma}
+
+    def _discount(self, data: MultiAgentReplayBufferSamples) -> float | th.Tensor:
+        """What multiplies the bootstrapped value in a TD target: ``gamma`` for one-step samples, the
+        buffer's per-sample ``gamma^m`` for n-step ones (``n_steps > 1``)."""
+        return self.gamma if data.discounts is None else data.discounts
 
     def load_replay_buffer(self, path: str | os.PathLike[str] | io.BufferedIOBase,
                            truncate_last_traj: bool = True) -> None:
@@ -335,6 +352,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
                              f"(obs {want[2]}, {want[3]} actions): load it into a model on the env it was saved "
                              "with (the same n_envs and N; sb3-magac train -i: the run's --n-envs), or train on "
                              "without it")
+        buf.n_steps, buf.gamma = self.n_steps, self.gamma  # the model's targets, whatever the buffer was saved with
 
     def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
         """Count each episode once (every slot of a copy reports the same ``episode``)."""

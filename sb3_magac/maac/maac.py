@@ -36,6 +36,9 @@ class MAAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
     The paper uses one critic; here ``policy_kwargs={"n_critics": 2}`` (the default) trains twin attention
     critics and takes their minimum (SAC's clipped double Q); ``n_critics=1`` is the paper's single critic.
 
+    :param n_steps: SB3's n-step returns (``OffPolicyAlgorithm(n_steps=...)``): each target sums up to
+        ``n_steps`` rewards, discounted, and bootstraps from the step after them with ``gamma^m``
+        (``MultiAgentReplayBuffer``); 1 (default) is the one-step target.
     :param ent_coef: the temperature alpha (0.02 by default), or ``"auto"`` / ``"auto_0.1"`` to learn it
         towards ``target_entropy`` (``"auto"``: minus the action size).
     :param attention_reg: weight of the squared-attention-score penalty in the critic loss (0: off).
@@ -47,7 +50,8 @@ class MAAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
     def __init__(self, policy: str | type[MAACPolicy], env: GymEnv | str | None, learning_rate: float | Schedule = 1e-3,
                  buffer_size: int = 1_000_000, learning_starts: int = 1000, batch_size: int = 128,
                  tau: float = 0.005, gamma: float = 0.99, train_freq: int | tuple[int, str] = 1,
-                 gradient_steps: int = 1, ent_coef: str | float = 0.02, target_entropy: str | float = "auto",
+                 gradient_steps: int = 1, n_steps: int = 1,
+                 ent_coef: str | float = 0.02, target_entropy: str | float = "auto",
                  attention_reg: float = 1e-3, target_update_interval: int = 1,
                  policy_kwargs: dict[str, Any] | None = None, stats_window_size: int = 100,
                  tensorboard_log: str | None = None, verbose: int = 0, seed: int | None = None,
@@ -56,7 +60,7 @@ class MAAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         self.attention_reg, self.target_update_interval = attention_reg, target_update_interval
         super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, buffer_size=buffer_size,
                          learning_starts=learning_starts, batch_size=batch_size, tau=tau, gamma=gamma,
-                         train_freq=train_freq, gradient_steps=gradient_steps,
+                         train_freq=train_freq, gradient_steps=gradient_steps, n_steps=n_steps,
                          stats_window_size=stats_window_size, tensorboard_log=tensorboard_log, verbose=verbose,
                          seed=seed, device=device, sde_support=False, _init_setup_model=_init_setup_model)
 
@@ -83,7 +87,7 @@ class MAAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
             with th.no_grad():
                 a_next, log_next = p.actor.action_log_prob(next_obs)  # a' ~ pi(.|o'), every agent
                 q_next = p.critic_target(next_obs, a_next).min(dim=0).values  # (B, N)
-                y = data.rewards + self.gamma * not_done * (q_next - alpha * log_next)
+                y = data.rewards + self._discount(data) * not_done * (q_next - alpha * log_next)
 
             q, penalty = p.critic.evaluate(obs, actions)  # (K, B, N)
             td_loss = 0.5 * sum(F.mse_loss(q_k, y) for q_k in q)

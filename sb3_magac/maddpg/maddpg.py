@@ -33,6 +33,9 @@ class MADDPG(MultiAgentOffPolicyAlgorithm):
     actor's action in the [-1, 1] space the policy outputs (SB3 TD3's convention), clipped to [-1, 1];
     SB3 rescales to the env's bounds (mpe2: [0, 1], so 0.1 there is 0.05 in env units).
 
+    :param n_steps: SB3's n-step returns (``OffPolicyAlgorithm(n_steps=...)``): each target sums up to
+        ``n_steps`` rewards, discounted, and bootstraps from the step after them with ``gamma^m``
+        (``MultiAgentReplayBuffer``); 1 (default) is the one-step target.
     :param action_noise_std: std of the Gaussian exploration noise, in the policy's [-1, 1] action space.
     :param share_parameters: one actor and one critic for all (homogeneous) agents instead of one per agent;
         stored in ``policy_kwargs`` (it defines the weights), so it can also be given there.
@@ -48,7 +51,8 @@ class MADDPG(MultiAgentOffPolicyAlgorithm):
     def __init__(self, policy: str | type[MADDPGPolicy], env: GymEnv | str | None,
                  learning_rate: float | Schedule = 1e-3, buffer_size: int = 1_000_000, learning_starts: int = 1000,
                  batch_size: int = 128, tau: float = 0.01, gamma: float = 0.99, train_freq: int | tuple[int, str] = 1,
-                 gradient_steps: int = 1, action_noise_std: float = 0.1, share_parameters: bool = False,
+                 gradient_steps: int = 1, n_steps: int = 1,
+                 action_noise_std: float = 0.1, share_parameters: bool = False,
                  max_grad_norm: float | None = 0.5, global_reward: str = "reward",
                  policy_kwargs: dict[str, Any] | None = None, stats_window_size: int = 100,
                  tensorboard_log: str | None = None, verbose: int = 0, seed: int | None = None,
@@ -65,7 +69,7 @@ class MADDPG(MultiAgentOffPolicyAlgorithm):
         self.action_noise_std, self.max_grad_norm, self.global_reward = action_noise_std, max_grad_norm, global_reward
         super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, buffer_size=buffer_size,
                          learning_starts=learning_starts, batch_size=batch_size, tau=tau, gamma=gamma,
-                         train_freq=train_freq, gradient_steps=gradient_steps,
+                         train_freq=train_freq, gradient_steps=gradient_steps, n_steps=n_steps,
                          stats_window_size=stats_window_size, tensorboard_log=tensorboard_log, verbose=verbose,
                          seed=seed, device=device, sde_support=False, _init_setup_model=_init_setup_model)
 
@@ -113,7 +117,7 @@ class MADDPG(MultiAgentOffPolicyAlgorithm):
             with th.no_grad():
                 # y_i = r_i + gamma Q'_i(x', mu'_1(o'_1), ..., mu'_N(o'_N))
                 next_actions = p.actor_target(next_obs)  # (B, N, A)
-                y = rewards + self.gamma * (1.0 - data.dones) * p.critic_target(next_obs, next_actions)  # (B, N)
+                y = rewards + self._discount(data) * (1.0 - data.dones) * p.critic_target(next_obs, next_actions)
 
             # critic i: min (Q_i(x, a_1..a_N) - y_i)^2, the actions as stored
             critic_loss = ((p.critic(obs, actions) - y) ** 2).mean(dim=0).sum()

@@ -29,6 +29,9 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
 
     :param env: a multi-agent VecEnv (``sb3_magac.wrappers.make_vec_env``), or a scenario id such as
         ``"cover-3"``, which makes one copy of it (SB3 makes one Gym env from an id).
+    :param n_steps: SB3's n-step returns (``OffPolicyAlgorithm(n_steps=...)``): each target sums up to
+        ``n_steps`` rewards, discounted, and bootstraps from the step after them with ``gamma^m``
+        (``MultiAgentReplayBuffer``); 1 (default) is the one-step target of eqs. 14 and 16.
     :param ent_coef: the temperature alpha (the paper: 0.02), or ``"auto"`` / ``"auto_0.1"`` to learn it
         towards ``target_entropy`` (``"auto"``: minus the action size).
     :param dual_critic: MAGAC-DD: also train the local critic on individual rewards and mix it in.
@@ -69,7 +72,8 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                  learning_rate: float | Schedule = 1e-3, buffer_size: int = 1_000_000, learning_starts: int = 1000,
                  batch_size: int = 128, tau: float = 0.005, gamma: float = 0.99,
                  train_freq: int | tuple[int, str] = 1,
-                 gradient_steps: int = 1, ent_coef: str | float = 0.02, target_entropy: str | float = "auto",
+                 gradient_steps: int = 1, n_steps: int = 1,
+                 ent_coef: str | float = 0.02, target_entropy: str | float = "auto",
                  dual_critic: bool = False, decay: float = 0.999, global_reward: str = "team",
                  detach_others: bool = False, local_batch: str = "joint", train_global_critic: bool = True,
                  target_update_interval: int = 1, policy_kwargs: dict[str, Any] | None = None,
@@ -93,7 +97,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         self.local_weight = 1.0 if dual_critic else 0.0  # w2 (eq. 12); w1 = 1 - w2
         super().__init__(policy, env, learning_rate, policy_kwargs=policy_kwargs, buffer_size=buffer_size,
                          learning_starts=learning_starts, batch_size=batch_size, tau=tau, gamma=gamma,
-                         train_freq=train_freq, gradient_steps=gradient_steps,
+                         train_freq=train_freq, gradient_steps=gradient_steps, n_steps=n_steps,
                          stats_window_size=stats_window_size, tensorboard_log=tensorboard_log, verbose=verbose,
                          seed=seed, device=device, sde_support=False, _init_setup_model=_init_setup_model)
 
@@ -185,14 +189,15 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                 s_next = p.target_features(next_obs)
                 if train_g:  # eq. 16: y_g = r_g + gamma [min_k Qbar_g^k(s'_i, a') - alpha log pi(a'_i|s'_i)]
                     q_g_next = p.global_critic_target(s_next, a_next).min(dim=0).values  # (B, N)
-                    y_g = r_g + self.gamma * (1.0 - data.dones) * (q_g_next - alpha * log_next)
+                    y_g = r_g + self._discount(data) * (1.0 - data.dones) * (q_g_next - alpha * log_next)
                 if self.dual_critic:
                     if local is not data:
                         a_next, log_next = p.actor.action_log_prob(p.actor_features(local.next_observations))
                         s_next = p.target_features(local.next_observations)
                     # eq. 14: y_i = r_i + gamma [min_k Qbar_i^k(s'_i, a'_i) - alpha log pi(a'_i|s'_i)]
                     q_i_next = p.local_critic_target(s_next, a_next).min(dim=0).values
-                    y_i = local.individual_rewards + self.gamma * (1.0 - local.dones) * (q_i_next - alpha * log_next)
+                    y_i = local.individual_rewards + self._discount(local) * (1.0 - local.dones) * (
+                        q_i_next - alpha * log_next)
 
             # eq. 15 (global) and eq. 13 (local): squared TD errors, one per twin critic
             critic_loss = 0.0
