@@ -149,6 +149,12 @@ tag-3v1: &tag3v1
 #   74.27 either way, training 47 s -> 28 s; an update 41.95 -> 19.75 ms (benchmarks/update_speed.py --env
 #   tag-6v2 --only "zoo tag", beside two runs; SAC's 9.23 in the same run; idle: 28.47 -> 13.78 ms). Session
 #   48's seed 3 at 1000 episodes reruns bit for bit (277.14) in 262 s. The zip's global critic stays at its init.
+# Session 51, for short budgets: -params n_steps:3 'policy_kwargs:{hidden_dim: 128, net_arch: [128],
+#   n_graph_layers: 0, encoder_mode: separate, critic_encoder: false}' (n-step returns + one-layer heads) at
+#   1000 episodes scores 397.81 +- 59.39 over 10 seeds (seeds 0-4 397.70, fresh seeds 5-9 397.92), ahead of
+#   MAAC's entry over its 10 seeds (docs/results.md, session 51; n_steps 3 lowers MAAC, 280.44 over 3 seeds,
+#   and SAC). Not the entry: at the paper's budget it ends lower (939.48 on seed 0 against this entry's
+#   1184.33 +- 21.26; its curve falls behind from about 2500 episodes on).
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
