@@ -21,8 +21,8 @@ class MultiAgentReplayBufferSamples(NamedTuple):
     rewards: th.Tensor  # (B, N): the VecEnv reward of each agent
     team_rewards: th.Tensor  # (B, N): each agent's team reward (global critic)
     individual_rewards: th.Tensor  # (B, N): each agent's individual reward (local critic)
-    #: with ``n_steps > 1``: gamma^k per row (or per agent-transition), k the steps summed into the rewards
-    #: (fewer than n where the episode ends); ``None`` with one step, where the targets multiply by gamma
+    #: with ``n_steps > 1``: gamma^m per row (B, 1), or per agent-transition (B, N), m the steps summed into
+    #: the rewards (fewer than n where the episode ends); ``None`` with one step, where the targets take gamma
     discounts: th.Tensor | None = None
 
 
