@@ -325,7 +325,7 @@ class MultiAgentOffPolicyAlgorithm(OffPolicyAlgorithm):
     def _buffer_kwargs(self, layout: AgentLayout) -> dict[str, Any]:
         """The joint buffer's arguments for ``layout``: its N and the model's n-step setting."""
         return {**self.replay_buffer_kwargs, "n_agents": layout.num_agents,
-                "n_steps": getattr(self, "n_steps", 1), "gamma": self.gamma}
+                "n_steps": self.n_steps, "gamma": self.gamma}
 
     def _discount(self, data: MultiAgentReplayBufferSamples) -> float | th.Tensor:
         """What multiplies the bootstrapped value in a TD target: ``gamma`` for one-step samples, the
