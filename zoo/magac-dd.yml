@@ -155,8 +155,8 @@ tag-3v1: &tag3v1
 #   MAAC's entry over its 10 seeds (docs/results.md, session 51; n_steps 3 lowers MAAC, 280.44 over 3 seeds,
 #   and SAC). Not the entry: at the paper's budget it ends lower (939.48 on seed 0 against this entry's
 #   1184.33 +- 21.26; its curve falls behind from about 2500 episodes on).
-# Session 52, seed 0 at the paper's budget: the one-layer heads alone 851.10, n_steps 3 alone 1154.58 (inside
-#   seed noise of this entry, not above it): the heads cost the late score, and a wider one-layer setting
+# Session 52, seed 0 at the paper's budget: the one-layer heads alone 851.10, n_steps 3 alone 1154.58 (19 below
+#   this entry's lowest seed: not above it): the heads cost the late score, and a wider one-layer setting
 #   (n_steps 3, hidden_dim 256, net_arch [256]) fell behind too (900 at 87.5k env steps, this entry 1215). At
 #   1000 episodes that wider setting scored 381.46 +- 70.18 over 10 seeds (fresh seeds 5-9: 325.80), not above
 #   the setting above; the entry's depth made wide (net_arch [256, 256]) learns as slowly as this entry
