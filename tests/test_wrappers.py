@@ -580,6 +580,33 @@ def test_tag_overlap_penalty_shapes_the_individual_reward_only() -> None:
     shaped.close()
 
 
+@pytest.mark.parametrize(("env_id", "kwargs"), [("tag-3v1", {}), ("tag-3v1", {"prey": "learn"}), ("cover-3", {})])
+def test_agent_id_appends_each_agents_one_hot(env_id, kwargs) -> None:
+    """``agent_id=True``: each agent's observation is the default's with a one-hot of its index among the
+    learning agents appended before any padding (so ``class_obs_dims`` grows by N); rewards are unchanged."""
+    n_envs = 2
+    default = make_vec_env(env_id, n_envs=n_envs, seed=3, **kwargs)
+    tagged = make_vec_env(env_id, n_envs=n_envs, seed=3, agent_id=True, **kwargs)
+    n = default.num_agents
+    assert tagged.class_obs_dims == [d + n for d in default.class_obs_dims]
+    assert tagged.observation_space.shape == (default.observation_space.shape[0] + n,)
+    obs_d, obs_t = default.reset(), tagged.reset()
+    for act in [None, *random_actions(EPISODE + 2, n_envs * n, seed=4)]:  # across an episode's end
+        if act is not None:
+            (obs_d, rew_d, _, _), (obs_t, rew_t, _, _) = default.step(act), tagged.step(act)
+            np.testing.assert_array_equal(rew_d, rew_t)
+        for slot in range(n_envs * n):
+            i, c = slot % n, tagged.agent_classes[slot % n]
+            own_d, own_t = default.class_obs_dims[c], tagged.class_obs_dims[c]
+            np.testing.assert_array_equal(obs_t[slot, : own_d], obs_d[slot, : own_d])
+            np.testing.assert_array_equal(obs_t[slot, own_d:own_t], np.eye(n)[i])
+            assert not obs_t[slot, own_t:].any()  # the padding after it
+    with pytest.raises(ValueError, match="agent_id must be true or false, got 1"):
+        make_vec_env(env_id, agent_id=1)
+    default.close()
+    tagged.close()
+
+
 @pytest.mark.parametrize(("offsets", "bonus"), [
     ([(0.1, 0.0), (-0.1, 0.02), (1.0, 1.0)], [1, 1, 0]),   # a pincer: both touching, opposite sides
     ([(0.1, 0.0), (0.02, 0.1), (1.0, 1.0)], [0, 0, 0]),    # both touching, at 90 degrees or less

@@ -192,7 +192,10 @@ WRAPPER_KWARGS = {"prey": "tag only: 'random' (default), 'flee' or 'learn'",
                                   "touching the same prey from the opposite side (default 0; the score is unchanged)",
                   "difference_reward": "cover only: w adds w times each agent's difference reward (its own "
                                        "share of the team reward) to its individual reward (default 0; the score "
-                                       "is unchanged)"}
+                                       "is unchanged)",
+                  "agent_id": "True appends a one-hot of the agent's index (among the learning agents) to its "
+                              "observation, so agents that share parameters can take different roles (default "
+                              "False; the observation then grows with N, so no transfer across N)"}
 TAG_SHAPING = ("overlap_penalty", "pincer_bonus")  # split_tag's shaping terms: numbers >= 0
 SHAPING = {split_tag: TAG_SHAPING, split_cover: ("difference_reward",)}  # a split's shaping kwargs
 FAMILIES = ("cover-N", "formation-N", "tag-PvQ", "<any mpe2 module or family, e.g. simple_line>")
@@ -257,8 +260,24 @@ def valid_kwargs(env_id: str) -> list[str]:
     spec = parse_env_id(env_id)
     params = inspect.signature(_env_module(spec).raw_env.__init__).parameters
     own = [k for k in params if k != "self" and (k not in spec.fixed or k == "num_obstacles")]
-    extra = ["reward", *SHAPING.get(spec.split, ()), *(["prey"] if spec.split is split_tag else [])]
+    extra = ["reward", "agent_id", *SHAPING.get(spec.split, ()), *(["prey"] if spec.split is split_tag else [])]
     return sorted(set(own) | set(extra))
+
+
+def with_agent_ids(env: ParallelEnv) -> ParallelEnv:
+    """``env`` with a one-hot of each agent's index in ``possible_agents`` appended to its observation
+    (supersuit's ``agent_indicator_v0`` needs one observation shape; this one takes each agent's own)."""
+    index = {a: i for i, a in enumerate(env.possible_agents)}
+    eye = np.eye(len(index), dtype=np.float32)
+
+    def space(obs_space: Any, agent: str) -> Any:
+        return type(obs_space)(np.concatenate([obs_space.low, np.zeros(len(index))]).astype(obs_space.dtype),
+                               np.concatenate([obs_space.high, np.ones(len(index))]).astype(obs_space.dtype))
+
+    def observe(obs: np.ndarray, obs_space: Any, agent: str) -> np.ndarray:
+        return np.concatenate([obs, eye[index[agent]]]).astype(obs.dtype)
+
+    return ss.observation_lambda_v0(env, observe, space)
 
 
 def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
@@ -271,6 +290,9 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
         raise ValueError(f"unknown kwarg(s) {unknown} for env {env_id!r}; valid: {', '.join(allowed)}")
     kwargs = {"continuous_actions": True, "max_cycles": 25, **spec.fixed, **env_kwargs}
     prey, reward = kwargs.pop("prey", "random"), kwargs.pop("reward", "score")
+    agent_id = kwargs.pop("agent_id", False)
+    if not isinstance(agent_id, bool):
+        raise ValueError(f"agent_id must be true or false, got {agent_id!r}")
     split, shaping = spec.split, {k: kwargs.pop(k) for k in SHAPING.get(spec.split, ()) if k in kwargs}
     for key, value in shaping.items():
         if not isinstance(value, int | float) or isinstance(value, bool) or value < 0:
@@ -289,6 +311,8 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
             raise ValueError(f"unknown prey {prey!r}; use one of {sorted(PREY_POLICIES)} or 'learn'")
         preys = [a for a in env.possible_agents if not a.startswith("adversary")]
         env = ScriptedAgents(env, {a: PREY_POLICIES[prey](env.action_space(a)) for a in preys})
+    if agent_id:  # before the padding: the one-hot is part of each class's own observation
+        env = with_agent_ids(env)
     dims = {a: int(np.prod(env.observation_space(a).shape)) for a in env.possible_agents}
     if len(set(dims.values())) > 1:  # classes see different amounts: supersuit pads with zeros at the end
         env = ss.pad_observations_v0(env)
