@@ -47,8 +47,9 @@ def targets(pred: np.ndarray, prey: np.ndarray, assign: str) -> np.ndarray:
     return out
 
 
+RINGS = ("surround", "roles")  # the laws that aim at a slot on a ring round the prey
 LEAD = 0.2  # track's aim: seconds ahead of the prey
-LAWS = ("pursue", "track", "deadbeat", "surround")
+LAWS = ("pursue", "track", "deadbeat", "surround", "roles")
 
 
 def controller(law: str, assign: str, standoff: float = 0.0, kp: float = 10.0, kd: float = 2.0,
@@ -64,8 +65,8 @@ def controller(law: str, assign: str, standoff: float = 0.0, kp: float = 10.0, k
             aim = q[k] + LEAD * vq[k] - p
         else:  # both two steps on: the predator coasting, the prey's random force averaging to zero
             p, q = p + (2 - damping) * dt * v, q + (2 - damping) * dt * vq
-            aim = (surround_slots(p, q, k, standoff) if law == "surround" else q[k]) - p
-        if law != "surround":
+            aim = (surround_slots(p, q, k, standoff, matched=law == "surround") if law in RINGS else q[k]) - p
+        if law not in RINGS:
             aim = aim - standoff * aim / (np.linalg.norm(aim, axis=1, keepdims=True) + 1e-8)
         if law == "pursue":  # full force along the line to q, the larger component at 1
             return aim / (np.abs(aim).max(axis=1, keepdims=True) + 1e-8)
@@ -75,15 +76,21 @@ def controller(law: str, assign: str, standoff: float = 0.0, kp: float = 10.0, k
     return forces
 
 
-def surround_slots(pred: np.ndarray, prey: np.ndarray, k: np.ndarray, radius: float, turns: int = 12) -> np.ndarray:
+def surround_slots(pred: np.ndarray, prey: np.ndarray, k: np.ndarray, radius: float, turns: int = 12,
+                   matched: bool = True) -> np.ndarray:
     """Each predator's slot ``(P, 2)`` on a ring of ``radius`` round its prey, one slot per predator of that
     prey, evenly spaced: the Hungarian matching over ``turns`` turns of the ring with the least summed
-    distance (as formation_scripted's ``best-turn``), so the predators close in from every side."""
+    distance (as formation_scripted's ``best-turn``), so the predators close in from every side; or, not
+    ``matched``, slot i (at angle 2 pi i / n) to the i-th of the prey's n predators in index order."""
     goal = np.empty_like(pred)
     for j in np.unique(k):
         mine = np.nonzero(k == j)[0]
-        angles = np.linspace(0, 2 * np.pi / len(mine), turns, endpoint=False)
-        goal[mine] = matched_ring(pred[mine], prey[j], radius, angles)
+        if matched:
+            angles = np.linspace(0, 2 * np.pi / len(mine), turns, endpoint=False)
+            goal[mine] = matched_ring(pred[mine], prey[j], radius, angles)
+        else:
+            angle = 2 * np.pi * np.arange(len(mine)) / len(mine)
+            goal[mine] = prey[j] + radius * np.stack([np.cos(angle), np.sin(angle)], axis=1)
     return goal
 
 

@@ -9,7 +9,8 @@
 (tag's ``overlap_penalty=c`` subtracts ``c`` from a predator's individual reward for each other predator
 it overlaps, ``pincer_bonus=b`` adds ``b`` for each other predator touching the same prey from the
 opposite side; cover's ``difference_reward=w`` adds w times each agent's difference reward D_i to its
-individual reward: shaping terms for the learners, never part of the score.)
+individual reward: shaping terms for the learners, never part of the score; on any id ``agent_id=True``
+appends a one-hot of each learning agent's index to its observation, ``with_agent_ids``.)
 
 (DESIGN.md, "The scenarios and the score".) Each family resolves to the newest version mpe2 installs
 (``simple_spread_v3`` / ``simple_formation_v1`` / ``simple_tag_v3`` in mpe2 1.1, ``_v4`` / ``_v2`` /
