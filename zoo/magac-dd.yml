@@ -87,6 +87,10 @@ formation-10:
 # Session 35: env_kwargs {reward: individual, pincer_bonus: 5} at 2000 episodes (seeds 0-2): 256.11, 251.10,
 #   251.04 = 252.75 +- 7.23 vs this entry's 243.49 +- 23.21 (p = 0.22); pincer_bonus 20: 254.97, 249.42 (seeds
 #   0-1); pincer steps 0.37 either way (the entry 0.33, surround 1.03): not adopted (docs/results.md, session 35).
+# Session 53: env_kwargs {reward: individual, agent_id: true} (each predator's one-hot index) at the paper's
+#   budget: 249.21, 249.66 (seeds 0-1; the entry's seeds 5-9 on the same box 254.19 +- 6.60), pincer steps
+#   0.37, 0.34: not adopted. The entry's seeds 5-9 at the paper's budget: 256.83, 254.76, 252.60, 260.52,
+#   246.24; 10 seeds 255.93 +- 3.65 vs SAC 257.77 +- 5.02 (-1.83, p = 0.51: a tie; docs/results.md).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061

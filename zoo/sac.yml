@@ -64,6 +64,8 @@ formation-10:
 # At the paper's budget (sb3-magac benchmark --algos magac-dd sac --envs tag-3v1 --seeds 0 1 2 --budget
 #   paper, session 28): 251.94, 255.24, 250.32 = 252.50 +- 6.23; MAGAC-DD 257.92 +- 12.83 (p = 0.20).
 #   Seeds 3-4 (session 30): 268.56, 259.14; 5 seeds 257.04 +- 9.03, MAGAC-DD 257.68 +- 5.91 (p = 0.88).
+#   Seeds 5-9 (session 53): 268.80, 261.45, 249.45, 259.65, 253.11; 10 seeds 257.77 +- 5.02, MAGAC-DD 255.93 +- 3.65
+#   (p = 0.51).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
