@@ -268,15 +268,16 @@ def valid_kwargs(env_id: str) -> list[str]:
 def with_agent_ids(env: ParallelEnv) -> ParallelEnv:
     """``env`` with a one-hot of each agent's index in ``possible_agents`` appended to its observation
     (supersuit's ``agent_indicator_v0`` needs one observation shape; this one takes each agent's own)."""
+    n = len(env.possible_agents)
     index = {a: i for i, a in enumerate(env.possible_agents)}
-    eye = np.eye(len(index), dtype=np.float32)
+    eye = np.eye(n, dtype=np.float32)
 
     def space(obs_space: Any, agent: str) -> Any:
-        return type(obs_space)(np.concatenate([obs_space.low, np.zeros(len(index))]).astype(obs_space.dtype),
-                               np.concatenate([obs_space.high, np.ones(len(index))]).astype(obs_space.dtype))
+        return type(obs_space)(np.append(obs_space.low, np.zeros(n)).astype(obs_space.dtype),
+                               np.append(obs_space.high, np.ones(n)).astype(obs_space.dtype))
 
-    def observe(obs: np.ndarray, obs_space: Any, agent: str) -> np.ndarray:
-        return np.concatenate([obs, eye[index[agent]]]).astype(obs.dtype)
+    def observe(obs: np.ndarray, obs_space: Any, agent: str) -> np.ndarray:  # (per agent and step: one copy)
+        return np.concatenate([obs, eye[index[agent]]]).astype(obs.dtype, copy=False)
 
     return ss.observation_lambda_v0(env, observe, space)
 
