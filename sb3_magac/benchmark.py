@@ -135,9 +135,9 @@ def train_one(spec: BenchmarkSpec, algo: str, env_id: str, seed: int) -> dict[st
     if resume:
         steps, zip_path = resume[-1]
         params["n_timesteps"] = total - steps
-    from .hyperparams import hyperparams_for
+    from .hyperparams import for_budget, hyperparams_for
 
-    entry, _ = hyperparams_for(algo, env_id)
+    entry, _ = for_budget(hyperparams_for(algo, env_id)[0], total)
     buffer = params.get("buffer_size", entry.get("buffer_size", 1_000_000))
     params["buffer_size"] = min(int(buffer), total)  # never fills past the budget
     path.mkdir(parents=True, exist_ok=True)
@@ -373,9 +373,11 @@ def check_params(spec: BenchmarkSpec) -> None:
         return
     from .experiment import resolve_config
 
-    for algo in spec.algos:
-        for env_id in spec.envs:
-            resolve_config(algo, env_id, spec.params, env_kwargs_for(spec, env_id))
+    for env_id in spec.envs:
+        env_kwargs = env_kwargs_for(spec, env_id)
+        total = spec.episodes * EPISODE_STEPS * learners(env_id, env_kwargs)
+        for algo in spec.algos:
+            resolve_config(algo, env_id, spec.params, env_kwargs, budget=total)
 
 
 def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,

@@ -26,6 +26,7 @@ from .hyperparams import (
     ZooError,
     algo_class,
     check_entry,
+    for_budget,
     hyperparams_for,
     merge,
     schedules,
@@ -109,10 +110,29 @@ class TrainSpec:
     args: dict[str, Any] | None = None
 
 
-def resolve_config(algo: str, env_id: str, params: dict[str, Any], env_kwargs: dict[str, Any]) -> dict[str, Any]:
-    """The zoo entry for (algo, env_id) plus overrides, checked: what ``config.yml`` records. Warns when an env
-    kwarg that shapes the learning reward cannot reach the update (``hyperparams.unread_reward_kwargs``)."""
+DEFAULT_TIMESTEPS = 100_000  # a run's budget when neither the entry nor -n gives one
+
+
+def resolve_config(algo: str, env_id: str, params: dict[str, Any], env_kwargs: dict[str, Any],
+                   budget: int | None = None, verbose: bool = False) -> dict[str, Any]:
+    """The zoo entry for (algo, env_id) at the run's budget, plus overrides, checked: what ``config.yml``
+    records. Warns when an env kwarg that shapes the learning reward cannot reach the update
+    (``hyperparams.unread_reward_kwargs``).
+
+    The budget that picks the entry's ``budgets`` settings (``hyperparams.for_budget``) is ``budget`` (a
+    resumed benchmark run's whole budget, whose ``params`` hold only the rest), else ``params``'
+    ``n_timesteps``, else the entry's; ``verbose`` prints which settings it took."""
+    if "budgets" in params:
+        raise ZooError("-params budgets: budgets belongs in a zoo entry; give the settings for this run "
+                       "themselves (e.g. -params n_steps:3)")
     entry, key = hyperparams_for(algo, env_id)
+    n = budget or params.get("n_timesteps") or entry.get("n_timesteps", DEFAULT_TIMESTEPS)
+    if isinstance(n, int) and not isinstance(n, bool) and "budgets" in entry:  # else check_config names it
+        entry, bound = for_budget(entry, n)
+        if verbose and bound is not None:
+            print(f"zoo/{algo}.yml[{key}]: a run of {n} agent-steps takes the settings of its budgets[{bound}] "
+                  f"(runs of at most {bound})", flush=True)
+    entry.pop("budgets", None)
     config = merge(entry, params)
     if env_kwargs:
         config = merge(config, {"env_kwargs": env_kwargs})
@@ -211,7 +231,8 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
     ``KeyboardInterrupt`` after writing ``results.json`` with ``"interrupted": true``.
     """
     commit, diff = source_commit(), source_diff()  # before training: the code this process runs
-    config = resolve_config(spec.algo, spec.env_id, spec.params, spec.env_kwargs)
+    config = resolve_config(spec.algo, spec.env_id, spec.params, spec.env_kwargs, budget=spec.total_timesteps,
+                            verbose=bool(spec.verbose))
     if spec.trained_agent is not None:  # continue: the run's own config (when beside the zip) plus overrides
         previous = Path(spec.trained_agent).with_name("config.yml")
         if previous.is_file():
@@ -242,7 +263,7 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
                                         wall_before)
         callbacks.append(checkpoint)
     final = run_dir / f"{spec.env_id}.zip"
-    n_timesteps = int(config.get("n_timesteps", 100_000))
+    n_timesteps = int(config.get("n_timesteps", DEFAULT_TIMESTEPS))
     copies = int(config.get("n_envs", 1))
     starts = model.learning_starts
     if spec.trained_agent is None and n_timesteps <= starts:

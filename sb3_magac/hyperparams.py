@@ -9,6 +9,13 @@ A key that takes a schedule (``learning_rate``: SB3's ``float | Schedule``) also
 ``lin_<initial value>``: the value falls linearly from there to 0 over the run, ``value(p) = initial * p`` with
 SB3's ``progress_remaining`` p (1 at the start, 0 at ``n_timesteps``). The entry and the run's config.yml keep
 the string; :func:`split_entry` hands the algorithm SB3's ``LinearSchedule``.
+
+An entry is tuned for a budget (its ``n_timesteps``, the paper's for most here), and what learns fastest in a
+fifth of it can end lower at the whole (docs/results.md, sessions 51-52). ``budgets`` maps a bound in
+agent-steps to the settings that replace the entry's for runs of at most that many: a run of ``n`` agent-steps
+takes those of the smallest bound >= ``n`` (none when every bound is below ``n``), merged as ``-params`` are
+(:func:`merge`), and ``-params`` go on top. :func:`for_budget` does it; the run's config.yml records the
+result, without ``budgets``.
 """
 
 from __future__ import annotations
@@ -46,6 +53,7 @@ ZOO_KEYS = {
     "n_envs": "env copies stepped together (each gives N slots)",
     "policy": "the policy name (default: the algorithm's own)",
     "env_kwargs": "a mapping of keyword arguments for the env id",
+    "budgets": "settings for shorter runs: {max n_timesteps: {key: value, ...}}, the smallest bound >= the run's",
 }
 # constructor arguments the zoo does not set (the CLI does)
 NOT_FROM_ZOO = {"self", "env", "policy", "tensorboard_log", "verbose", "seed", "device", "_init_setup_model"}
@@ -150,6 +158,9 @@ def check_entry(algo: str, entry: dict[str, Any], where: str) -> dict[str, Any]:
             raise ZooError(f"{where}: unknown key {key!r} for {algo}; valid keys: {', '.join(allowed)}")
         if key in ("env_kwargs", "policy_kwargs") and not isinstance(value, dict):
             raise ZooError(f"{where}: {key} must be a mapping (e.g. {key}: {{hidden_dim: 64}}), got {value!r}")
+        if key == "budgets":
+            _check_budgets(algo, value, where)
+            continue
         if key in ("n_timesteps", "n_envs") and (not isinstance(value, int) or isinstance(value, bool) or value < 1):
             raise ZooError(f"{where}: {key} must be a positive integer, got {value!r}")
         if key == "policy" and not isinstance(value, str):
@@ -172,6 +183,33 @@ def check_entry(algo: str, entry: dict[str, Any], where: str) -> dict[str, Any]:
             raise ZooError(f"{where}: {key}={value!r} has the wrong type ({type(value).__name__}); "
                            f"{algo} expects {_type_name(hints[key])} (default {params[key].default!r})")
     return entry
+
+
+def _check_budgets(algo: str, budgets: Any, where: str) -> None:
+    """``budgets``: a mapping of positive integer bounds (agent-steps) to entries without ``n_timesteps`` or
+    ``budgets`` of their own, each checked as an entry."""
+    example = "budgets: {150000: {n_steps: 3}}"
+    if not isinstance(budgets, dict) or not budgets:
+        raise ZooError(f"{where}: budgets must be a non-empty mapping of agent-steps to settings "
+                       f"(e.g. {example}), got {budgets!r}")
+    for bound, settings in budgets.items():
+        if not isinstance(bound, int) or isinstance(bound, bool) or bound < 1:
+            raise ZooError(f"{where}: budgets key {bound!r} must be a positive integer of agent-steps (the most "
+                           f"n_timesteps its settings are for), e.g. {example}")
+        if not isinstance(settings, dict):
+            raise ZooError(f"{where}: budgets[{bound}] must be a mapping of key: value, got {settings!r}")
+        if nested := [k for k in ("n_timesteps", "budgets") if k in settings]:
+            raise ZooError(f"{where}: budgets[{bound}] cannot set {nested[0]}: the bound is the budget it is for")
+        check_entry(algo, settings, f"{where}.budgets[{bound}]")
+
+
+def for_budget(entry: dict[str, Any], n_timesteps: int) -> tuple[dict[str, Any], int | None]:
+    """The entry for a run of ``n_timesteps`` agent-steps, without ``budgets``: its ``budgets`` settings of the
+    smallest bound >= ``n_timesteps`` merged in (:func:`merge`); and that bound, or None when none applies."""
+    budgets = entry.get("budgets") or {}
+    base = {k: v for k, v in entry.items() if k != "budgets"}
+    bound = min((b for b in budgets if b >= n_timesteps), default=None)
+    return (base, None) if bound is None else (merge(base, budgets[bound]), bound)
 
 
 def _yaml_text(key: str, value: str, where: str) -> ZooError:
@@ -309,6 +347,9 @@ def split_entry(algo: str, config: dict[str, Any]) -> tuple[dict[str, Any], dict
     """(zoo keys, constructor kwargs) of a checked entry; ``policy`` is filled with the algorithm's default and
     ``lin_<v>`` strings become schedules (:func:`schedules`)."""
     _, policy = algo_class(algo)
+    if "budgets" in config:
+        raise ZooError("budgets reached split_entry: resolve the entry for the run's budget first "
+                       "(hyperparams.for_budget)")
     zoo = {k: config[k] for k in ZOO_KEYS if k in config}
     zoo.setdefault("policy", policy)
     return zoo, schedules(algo, {k: v for k, v in config.items() if k not in ZOO_KEYS})

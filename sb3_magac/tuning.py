@@ -25,7 +25,7 @@ from typing import Any
 
 import yaml
 
-from .experiment import TrainSpec, resolve_config, train_run
+from .experiment import DEFAULT_TIMESTEPS, TrainSpec, resolve_config, train_run
 from .hyperparams import ZooError, algo_class, dump_entry
 from .wrappers import make_vec_env
 
@@ -173,7 +173,7 @@ def objective(spec: TrainSpec, n_evaluations: int, study_dir: Path,
 
         params = merge(spec.params, sample(trial))
         config = resolve_config(spec.algo, spec.env_id, params, spec.env_kwargs)
-        n_timesteps = int(config.get("n_timesteps", 100_000))
+        n_timesteps = int(config.get("n_timesteps", DEFAULT_TIMESTEPS))
         trial.set_user_attr("config", config)
         trial.set_user_attr("worker", f"{os.uname().nodename}:{os.getpid()}")
         trial.set_user_attr("command", command)

@@ -230,9 +230,10 @@ def test_every_zoo_entry_builds(algo: str) -> None:
     zoo = load_zoo(algo)
     for env_id in ("cover-3", "cover-10", "formation-3", "formation-10", "tag-3v1", "tag-6v2", "default"):
         assert env_id in zoo, f"zoo/{algo}.yml has no {env_id} entry"
-    for env_id in zoo:
+    runs = [(env_id, bound) for env_id in zoo for bound in (None, *zoo[env_id].get("budgets", {}))]
+    for env_id, bound in runs:  # the entry, and its settings for each shorter budget
         target = "cover-3" if env_id == "default" else env_id
-        config = resolve_config(algo, target, {"buffer_size": 1000}, {})
+        config = resolve_config(algo, target, {"buffer_size": 1000, **({"n_timesteps": bound} if bound else {})}, {})
         assert unread_reward_kwargs(algo, config) is None, (algo, env_id)  # its reward kwargs reach the update
         model, env = build(TrainSpec(algo=algo, env_id=target), config)
         try:
@@ -242,6 +243,50 @@ def test_every_zoo_entry_builds(algo: str) -> None:
             assert actions.shape == (env.num_envs, *env.action_space.shape)
         finally:
             env.close()
+
+
+def test_a_run_takes_the_settings_of_the_smallest_budget_bound_at_or_above_its_budget(tmp_path: Path) -> None:
+    """``budgets`` in an entry: a run of n agent-steps takes the settings of the smallest bound >= n, merged
+    as -params are; longer runs take the entry; a resumed benchmark segment is judged by its whole budget;
+    config.yml records what ran, without ``budgets``."""
+    from sb3_magac.experiment import TrainSpec, resolve_config, train_run
+    from sb3_magac.hyperparams import ZooError, check_entry, for_budget
+
+    entry = check_entry("magac", {"gamma": 0.9, "policy_kwargs": {"hidden_dim": 64, "net_arch": [64, 64]},
+                                  "budgets": {1000: {"gamma": 0.5}, 5000: {"policy_kwargs": {"net_arch": [8]}}}},
+                        "test")
+    expect = {999: (1000, 0.5, [64, 64]), 1000: (1000, 0.5, [64, 64]), 1001: (5000, 0.9, [8]),
+              5000: (5000, 0.9, [8]), 5001: (None, 0.9, [64, 64])}
+    for n, (bound, gamma, net_arch) in expect.items():
+        got, took = for_budget(entry, n)
+        assert (took, got["gamma"], got["policy_kwargs"]) == (bound, gamma, {"hidden_dim": 64, "net_arch": net_arch})
+        assert "budgets" not in got
+    assert entry["budgets"][1000] == {"gamma": 0.5}  # the entry itself is left as it was
+    for budgets, says in ((5, "budgets must be a non-empty mapping"), ({"short": {}}, "budgets key 'short' must be"),
+                          ({100: {"n_timesteps": 50}}, r"budgets\[100\] cannot set n_timesteps"),
+                          ({100: {"gama": 0.5}}, r"test.budgets\[100\]: unknown key 'gama'"),
+                          ({100: [1]}, r"budgets\[100\] must be a mapping")):
+        with pytest.raises(ZooError, match=says):
+            check_entry("magac", {"budgets": budgets}, "test")
+    with pytest.raises(ZooError, match="-params budgets: budgets belongs in a zoo entry"):
+        resolve_config("magac", "cover-3", {"budgets": {100: {}}}, {})
+    # the shipped tag-6v2 entry of MAGAC-DD: n-step returns and one-layer heads up to 1000 episodes
+    short = resolve_config("magac-dd", "tag-6v2", {"n_timesteps": 150_000}, {})
+    long = resolve_config("magac-dd", "tag-6v2", {"n_timesteps": 150_001}, {})
+    assert (short["n_steps"], short["policy_kwargs"]["net_arch"]) == (3, [128])
+    assert ("n_steps" not in long, long["policy_kwargs"]["net_arch"]) == (True, [128, 128])
+    resumed = resolve_config("magac-dd", "tag-6v2", {"n_timesteps": 20_000}, {}, budget=750_000)
+    assert resumed["policy_kwargs"]["net_arch"] == [128, 128] and "n_steps" not in resumed
+    spec = TrainSpec(algo="magac-dd", env_id="tag-6v2", log_folder=tmp_path, eval_freq=0, final_episodes=0,
+                     params={"n_timesteps": 600, "learning_starts": 480, "batch_size": 32}, tensorboard_log=None,
+                     verbose=0)
+    run = train_run(spec)["run_dir"]
+    config = yaml.safe_load((run / "config.yml").read_text())
+    assert config == {**resolve_config("magac-dd", "tag-6v2", spec.params, {}), "n_timesteps": 600}
+    assert config["n_steps"] == 3 and "budgets" not in config
+    from sb3_magac import MAGAC
+
+    assert MAGAC.load(run / "tag-6v2.zip").n_steps == 3
 
 
 DR3 = {"reward": "score+individual", "difference_reward": 3}  # cover-10's entries: the difference reward

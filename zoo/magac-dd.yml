@@ -165,9 +165,14 @@ tag-3v1: &tag3v1
 #   1000 episodes that wider setting scored 381.46 +- 70.18 over 10 seeds (fresh seeds 5-9: 325.80), not above
 #   the setting above; the entry's depth made wide (net_arch [256, 256]) learns as slowly as this entry
 #   (270.18, 371.10 on seeds 0-1). The setting above stays the short-budget one (docs/results.md, session 52).
+# Since session 54 the zoo takes settings per budget (budgets: runs of at most 150000 agent-steps = 1000
+#   episodes take session 51's ND, n_steps 3 + one-layer heads, for which the comment above gives the
+#   figures); longer runs, the paper's budget included, take the entry as before.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
   train_global_critic: false
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 0, encoder_mode: separate,
                   critic_encoder: false}
+  budgets:
+    150000: {n_steps: 3, policy_kwargs: {net_arch: [128]}}
