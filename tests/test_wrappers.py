@@ -781,6 +781,17 @@ def test_unknown_kwarg() -> None:
     for valid in ("local_ratio", "max_cycles", "num_agent_neighbors"):
         assert valid in msg
     assert "prey" not in msg  # prey is for tag only
+    assert "did you mean" not in msg  # nothing valid is near 'bogus'
+    for env_id, typo, meant in (("cover-3", "agentid", "agent_id"), ("tag-3v1", "num_agent_neighbours",
+                                                                    "num_agent_neighbors")):
+        with pytest.raises(ValueError, match=rf"\['{typo}'\] for env '{env_id}' \(did you mean '{meant}' for "
+                                             rf"'{typo}'\?\); valid: "):
+            make_vec_env(env_id, **{typo: 1})
+    with pytest.raises(ValueError) as err:  # each of this package's own kwargs says what it does
+        make_vec_env("tag-3v1", bogus=1)
+    for text in ("reward: the VecEnv's learning reward", "agent_id: True appends a one-hot", "prey: tag only: ",
+                 "overlap_penalty: tag only", "pincer_bonus: tag only"):
+        assert text in str(err.value), text
     with pytest.raises(ValueError, match="prey"):
         make_vec_env("tag-3v1", bogus=1)
     with pytest.raises(ValueError, match="unknown kwarg"):

@@ -23,6 +23,7 @@ score = the sum of rewards. Defaults: continuous actions, 25-step episodes.
 
 from __future__ import annotations
 
+import difflib
 import functools
 import importlib
 import importlib.metadata
@@ -184,6 +185,7 @@ class ScenarioSpec:
     split: SplitFn
 
 
+# the env kwargs this package adds to mpe2's, with what each does (the unknown-kwarg error quotes them)
 WRAPPER_KWARGS = {"prey": "tag only: 'random' (default), 'flee' or 'learn'",
                   "reward": "the VecEnv's learning reward: 'score' (default), 'individual', 'team' or "
                             "'score+individual'",
@@ -261,8 +263,25 @@ def valid_kwargs(env_id: str) -> list[str]:
     spec = parse_env_id(env_id)
     params = inspect.signature(_env_module(spec).raw_env.__init__).parameters
     own = [k for k in params if k != "self" and (k not in spec.fixed or k == "num_obstacles")]
-    extra = ["reward", "agent_id", *SHAPING.get(spec.split, ()), *(["prey"] if spec.split is split_tag else [])]
-    return sorted(set(own) | set(extra))
+    return sorted(set(own) | set(_wrapper_kwargs(spec)))
+
+
+def _wrapper_kwargs(spec: ScenarioSpec) -> list[str]:
+    """The keys of ``WRAPPER_KWARGS`` that ``spec`` takes: ``reward`` and ``agent_id`` on every id, its split's
+    shaping terms, ``prey`` on tag."""
+    return ["reward", "agent_id", *SHAPING.get(spec.split, ()), *(["prey"] if spec.split is split_tag else [])]
+
+
+def unknown_kwargs_error(env_id: str, unknown: list[str]) -> ValueError:
+    """The error for env kwargs ``env_id`` does not take: each with the nearest valid name, where one is
+    close, then every valid name, then what each of ours does."""
+    spec, allowed = parse_env_id(env_id), valid_kwargs(env_id)
+    near = {k: difflib.get_close_matches(k, allowed, n=1, cutoff=0.7) for k in unknown}
+    hints = ", ".join(f"{m[0]!r} for {k!r}" for k, m in near.items() if m)
+    hints = f" (did you mean {hints}?)" if hints else ""
+    ours = "; ".join(f"{k}: {WRAPPER_KWARGS[k]}" for k in _wrapper_kwargs(spec))
+    return ValueError(f"unknown kwarg(s) {unknown} for env {env_id!r}{hints}; valid: {', '.join(allowed)} "
+                      f"(this package's own, the rest are mpe2's: {ours})")
 
 
 def with_agent_ids(env: ParallelEnv) -> ParallelEnv:
@@ -286,10 +305,9 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
     """One wrapped ParallelEnv for ``env_id``: scripted prey removed, observations padded to one size
     where classes differ (supersuit), reward split attached. ``parallel_api_test`` passes on it."""
     spec = parse_env_id(env_id)
-    allowed = valid_kwargs(env_id)
-    unknown = sorted(set(env_kwargs) - set(allowed))
+    unknown = sorted(set(env_kwargs) - set(valid_kwargs(env_id)))
     if unknown:
-        raise ValueError(f"unknown kwarg(s) {unknown} for env {env_id!r}; valid: {', '.join(allowed)}")
+        raise unknown_kwargs_error(env_id, unknown)
     kwargs = {"continuous_actions": True, "max_cycles": 25, **spec.fixed, **env_kwargs}
     prey, reward = kwargs.pop("prey", "random"), kwargs.pop("reward", "score")
     agent_id = kwargs.pop("agent_id", False)
