@@ -1,0 +1,14 @@
+n_timesteps: 150000
+n_envs: 2
+learning_rate: 0.00061
+buffer_size: 150000
+batch_size: 128
+gamma: 0.95
+tau: 0.02
+ent_coef: 0.02
+learning_starts: 1000
+policy_kwargs:
+  hidden_dim: 128
+  n_heads: 4
+  net_arch: [128]
+env_kwargs: {reward: individual}
