@@ -167,7 +167,9 @@ tag-3v1: &tag3v1
 #   (270.18, 371.10 on seeds 0-1). The setting above stays the short-budget one (docs/results.md, session 52).
 # Since session 54 the zoo takes settings per budget (budgets: runs of at most 150000 agent-steps = 1000
 #   episodes take session 51's ND, n_steps 3 + one-layer heads, for which the comment above gives the
-#   figures); longer runs, the paper's budget included, take the entry as before.
+#   figures); longer runs, the paper's budget included, take the entry as before. Through the benchmark
+#   (sb3-magac benchmark --algos magac-dd maac --envs tag-6v2 --seeds 0..9 --budget 1000, session 54,
+#   docs/benchmark/six1000-s54): 397.81 +- 59.38 vs MAAC 315.42 +- 56.44 (10 seeds each, p = 0.035): first.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
