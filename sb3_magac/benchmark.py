@@ -29,13 +29,14 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from .experiment import TrainSpec, train_run
-from .hyperparams import ZooError, algo_class
+from .experiment import TrainSpec, resolve_config, train_run
+from .hyperparams import ZooError, algo_class, for_budget, hyperparams_for
 from .runs import atomic_write, checkpoints
 from .stopping import held
 from .tuning import _optuna, default_storage, heartbeat_api, make_study
@@ -125,21 +126,34 @@ def finished(path: Path) -> dict[str, Any] | None:
     return info if "score" in info and not info.get("interrupted") else None
 
 
+def run_params(spec: BenchmarkSpec, algo: str, env_id: str) -> tuple[dict[str, Any], int]:
+    """The ``-params`` of a fresh run of (algo, env id) in this grid (its ``-params``, the budget, a replay
+    buffer no larger than the budget) and the budget in agent-steps."""
+    total = spec.episodes * EPISODE_STEPS * learners(env_id, env_kwargs_for(spec, env_id))
+    params: dict[str, Any] = {**spec.params, "n_timesteps": total}
+    entry, _ = for_budget(hyperparams_for(algo, env_id)[0], total)
+    buffer = params.get("buffer_size", entry.get("buffer_size", 1_000_000))
+    params["buffer_size"] = min(int(buffer), total)  # never fills past the budget
+    return params, total
+
+
+def expected_config(spec: BenchmarkSpec, algo: str, env_id: str) -> dict[str, Any]:
+    """The ``config.yml`` that a run of (algo, env id) in this grid records with the zoo as it is now."""
+    params, total = run_params(spec, algo, env_id)
+    with warnings.catch_warnings():  # the run itself warned about its reward kwargs, if at all
+        warnings.simplefilter("ignore", UserWarning)
+        return resolve_config(algo, env_id, params, env_kwargs_for(spec, env_id), budget=total)
+
+
 def train_one(spec: BenchmarkSpec, algo: str, env_id: str, seed: int) -> dict[str, Any]:
     """Train (or resume) one grid point; its results. ``work`` skips (and counts) the finished ones first."""
     path = run_dir(spec, algo, env_id, seed)
     env_kwargs = env_kwargs_for(spec, env_id)
-    total = spec.episodes * EPISODE_STEPS * learners(env_id, env_kwargs)
-    params: dict[str, Any] = {**spec.params, "n_timesteps": total}
+    params, total = run_params(spec, algo, env_id)
     resume = checkpoints(path)
     if resume:
         steps, zip_path = resume[-1]
         params["n_timesteps"] = total - steps
-    from .hyperparams import for_budget, hyperparams_for
-
-    entry, _ = for_budget(hyperparams_for(algo, env_id)[0], total)
-    buffer = params.get("buffer_size", entry.get("buffer_size", 1_000_000))
-    params["buffer_size"] = min(int(buffer), total)  # never fills past the budget
     path.mkdir(parents=True, exist_ok=True)
     train = TrainSpec(algo=algo, env_id=env_id, log_folder=Path(spec.log_folder), seed=seed, params=params,
                       env_kwargs=env_kwargs, eval_freq=max(1, total // spec.curve_evals),
@@ -371,8 +385,6 @@ def check_params(spec: BenchmarkSpec) -> None:
         raise ZooError("-params n_timesteps: the benchmark sets the budget itself; use --budget (episodes)")
     if not spec.params:
         return
-    from .experiment import resolve_config
-
     for env_id in spec.envs:
         env_kwargs = env_kwargs_for(spec, env_id)
         total = spec.episodes * EPISODE_STEPS * learners(env_id, env_kwargs)

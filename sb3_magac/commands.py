@@ -282,6 +282,12 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
             print(f"benchmark: {spec.log_folder} also holds finished runs of these env ids that the table leaves out "
                   f"({', '.join(f'{algo}: {n}' for algo, n in others.items())}); name their algorithms and seeds "
                   "in --algos and --seeds (with --report, nothing is trained) for a table of them all")
+        if stale := res.get("other_settings"):
+            print("benchmark: the table holds runs trained with other settings than the zoo gives them now ("
+                  + "; ".join(f"{where}: {n} run{'s' * (n > 1)}, {', '.join(keys)}"
+                              for where, (n, keys) in stale.items())
+                  + "): their scores stand as they ran; move their folders out of -f (or give another -f) to train "
+                  "them with the zoo as it is", file=sys.stderr)
     if "transfer" in res:
         print(Path(res["transfer"]).read_text(), end="")
         print(f"transfer: {res['transfer']}, {res['transfer_csv']}")

@@ -11,8 +11,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
-from .benchmark import TRANSFER, BenchmarkSpec, env_kwargs_for, finished, run_dir
+from .benchmark import TRANSFER, BenchmarkSpec, env_kwargs_for, expected_config, finished, run_dir
 from .common.evaluation import confidence_interval
 from .experiment import score
 from .runs import load_model
@@ -46,6 +47,27 @@ def left_out(spec: BenchmarkSpec, found: Finished | None = None) -> dict[str, in
             if pattern.fullmatch(path.name) and path not in tabled and finished(path) is not None:
                 counts[path.parent.name] = counts.get(path.parent.name, 0) + 1
     return counts
+
+
+def other_settings(spec: BenchmarkSpec, found: Finished | None = None) -> dict[str, tuple[int, list[str]]]:
+    """The table's runs whose ``config.yml`` is not what a run of their grid point records with the zoo as it
+    is now (the zoo or the code changed since they ran): per ``"<algo> on <env id>"``, how many and the keys
+    that differ. A finished run is never trained again, so its score stands for settings of its own; a run
+    without a config.yml is not judged."""
+    found = results(spec) if found is None else found
+    out: dict[str, tuple[int, list[str]]] = {}
+    for env_id, per_algo in found.items():
+        for algo, runs in per_algo.items():
+            want: dict[str, Any] | None = None
+            for path, _ in runs:
+                if not (path / "config.yml").is_file():
+                    continue
+                want = expected_config(spec, algo, env_id) if want is None else want
+                have = yaml.safe_load((path / "config.yml").read_text()) or {}
+                if keys := {k for k in {*have, *want} if have.get(k) != want.get(k)}:
+                    n, before = out.get(f"{algo} on {env_id}", (0, []))
+                    out[f"{algo} on {env_id}"] = (n + 1, sorted({*before, *keys}))
+    return out
 
 
 def curves(spec: BenchmarkSpec, found: Finished | None = None) -> dict[str, dict[str, list[Any]]]:
@@ -105,6 +127,7 @@ def write_report(spec: BenchmarkSpec, found: Finished) -> dict[str, Any]:
     out: dict[str, Any] = {}
     out["table"], out["csv"], out["figures"] = write_tables(spec, found)
     out["left_out"] = left_out(spec, found)
+    out["other_settings"] = other_settings(spec, found)
     if spec.transfer and (written := write_transfer(spec)) is not None:
         out["transfer"], out["transfer_csv"] = written
     return out

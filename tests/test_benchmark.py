@@ -49,6 +49,7 @@ def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
             assert info["env_steps"] == 12 * 25 and info["n_episodes"] == 10 and info["seed"] == seed
     table = (tmp_path / "bm" / "benchmark.md").read_text()
     assert all(f"| cover-3 | {a} |" in table for a in ALGOS) and "(episodes)" not in table  # 2 seeds: CI over seeds
+    assert "other settings" not in res.stderr  # each run recorded what the zoo gives its grid point
     csv_rows = (tmp_path / "bm" / "benchmark.csv").read_text().splitlines()
     assert csv_rows[0].startswith("env_id,algo,score,ci95,seeds") and len(csv_rows) == 1 + len(ALGOS)
     assert all(row.endswith(",seeds") for row in csv_rows[1:])
@@ -251,6 +252,7 @@ def test_a_killed_worker_is_resumed_from_its_checkpoint(tmp_path: Path) -> None:
     assert states == ["COMPLETE", "FAIL"]  # the dead worker's trial failed, its retry completed: one result
     row = next(r for r in (tmp_path / "bm" / "benchmark.md").read_text().splitlines() if "| cover-3 | magac |" in r)
     assert f"± {info['score_ci']:.2f} (episodes) | 1 |" in row  # one seed: its episodes' CI, said so
+    assert "other settings" not in res.stderr  # a resumed run records the settings a fresh one would
 
 
 def test_a_stopped_benchmark_saves_its_runs_at_the_stop_and_queues_them_again(tmp_path: Path) -> None:
@@ -472,3 +474,33 @@ def test_a_report_of_a_sub_grid_names_the_finished_runs_it_leaves_out(tmp_path: 
     assert report(["magac", "maac"], ["0", "1", "3"]) == 0  # the whole folder
     out = capsys.readouterr().out
     assert "| cover-3 | maac |" in out and "leaves out" not in out
+
+
+def test_a_report_names_the_runs_trained_with_other_settings_than_the_zoo_gives_now(tmp_path: Path,
+                                                                                     capsys) -> None:
+    """A finished run is never trained again, so when the zoo (or -params) changes after it ran, its score
+    in the table is of other settings: the report says which runs and which keys, and leaves them be."""
+    from sb3_magac.benchmark import BenchmarkSpec, expected_config, run_dir
+    from sb3_magac.cli import main
+
+    spec = BenchmarkSpec(algos=("magac", "masac"), envs=("cover-3",), seeds=(0, 1, 2), log_folder=tmp_path,
+                         episodes=40)
+    for algo in spec.algos:
+        for seed in spec.seeds:
+            fake_run(path := run_dir(spec, algo, "cover-3", seed), -80.0 - seed)
+            config = expected_config(spec, algo, "cover-3")
+            if (algo, seed) == ("masac", 1):  # trained before the zoo's gamma changed, say
+                config = {**config, "gamma": 0.5}
+            if (algo, seed) != ("magac", 2):  # (a run without a config.yml is not judged)
+                (path / "config.yml").write_text(yaml.safe_dump(config))
+    grid = ["benchmark", "--algos", "magac", "masac", "--envs", "cover-3", "--budget", "40", "-f", str(tmp_path),
+            "--report", "--seeds"]
+    assert main([*grid, "0", "1", "2"]) == 0
+    err = capsys.readouterr().err
+    assert ("the table holds runs trained with other settings than the zoo gives them now (masac on cover-3: "
+            "1 run, gamma): their scores stand as they ran") in err
+    assert "magac on" not in err
+    assert main([*grid, "0", "2"]) == 0  # a table without that run
+    assert "other settings" not in capsys.readouterr().err
+    assert main([*grid, "0", "1", "2", "--budget", "80"]) == 0  # the budget is part of what a run records
+    assert "masac on cover-3: 3 runs, buffer_size, gamma, n_timesteps" in capsys.readouterr().err
