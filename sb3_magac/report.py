@@ -53,17 +53,23 @@ def other_settings(spec: BenchmarkSpec, found: Finished | None = None) -> dict[s
     """The table's runs whose ``config.yml`` is not what a run of their grid point records with the zoo as it
     is now (the zoo or the code changed since they ran): per ``"<algo> on <env id>"``, how many and the keys
     that differ. A finished run is never trained again, so its score stands for settings of its own; a run
-    without a config.yml is not judged."""
+    without a readable config.yml is not judged, nor are the runs of an (algo, env id) that the zoo no longer
+    takes (the tables are written before this, and a check must not stop the report)."""
     found = results(spec) if found is None else found
     out: dict[str, tuple[int, list[str]]] = {}
     for env_id, per_algo in found.items():
         for algo, runs in per_algo.items():
-            want: dict[str, Any] | None = None
+            try:
+                want = expected_config(spec, algo, env_id)
+            except ValueError:  # ZooError included
+                continue
             for path, _ in runs:
-                if not (path / "config.yml").is_file():
+                try:
+                    have = yaml.safe_load((path / "config.yml").read_text()) or {}
+                except (OSError, yaml.YAMLError):
                     continue
-                want = expected_config(spec, algo, env_id) if want is None else want
-                have = yaml.safe_load((path / "config.yml").read_text()) or {}
+                if not isinstance(have, dict):
+                    continue
                 if keys := {k for k in {*have, *want} if have.get(k) != want.get(k)}:
                     n, before = out.get(f"{algo} on {env_id}", (0, []))
                     out[f"{algo} on {env_id}"] = (n + 1, sorted({*before, *keys}))

@@ -491,8 +491,8 @@ def test_a_report_names_the_runs_trained_with_other_settings_than_the_zoo_gives_
             config = expected_config(spec, algo, "cover-3")
             if (algo, seed) == ("masac", 1):  # trained before the zoo's gamma changed, say
                 config = {**config, "gamma": 0.5}
-            if (algo, seed) != ("magac", 2):  # (a run without a config.yml is not judged)
-                (path / "config.yml").write_text(yaml.safe_dump(config))
+            # (a run whose config.yml cannot be read is not judged, nor does it stop the report)
+            (path / "config.yml").write_text("gamma: [0.9" if (algo, seed) == ("magac", 2) else yaml.safe_dump(config))
     grid = ["benchmark", "--algos", "magac", "masac", "--envs", "cover-3", "--budget", "40", "-f", str(tmp_path),
             "--report", "--seeds"]
     assert main([*grid, "0", "1", "2"]) == 0
