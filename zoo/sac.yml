@@ -79,7 +79,13 @@ tag-3v1: &tag3v1
 # At the paper's budget (sb3-magac benchmark --algos magac-dd sac --envs tag-6v2 --seeds 0 1 2 --budget
 #   paper, session 28): 1168.74, 1169.10, 1171.68 = 1169.84 +- 3.98; MAGAC-DD 1178.02 +- 13.59 (p = 0.11).
 #   Seeds 3-4 (session 30): 1175.16, 1200.36; 5 seeds 1177.01 +- 16.52, MAGAC-DD 1184.33 +- 21.26 (p = 0.47).
+# Since session 54, runs of at most 1000 episodes (150000 agent-steps) take MAGAC-DD's short-budget
+#   settings (n-step returns, one-layer heads; zoo/magac-dd.yml), which lift SAC as much as MAGAC-DD there:
+#   sb3-magac train --algo sac --env tag-6v2 -n 150000 --seed s --final-episodes 1000 -params
+#   buffer_size:150000 n_steps:3 'policy_kwargs:{net_arch: [128]}', seeds 0-9 (docs/results.md, session 54).
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
   batch_size: 768
+  budgets:
+    150000: {n_steps: 3, policy_kwargs: {net_arch: [128]}}
