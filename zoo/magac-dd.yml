@@ -169,7 +169,9 @@ tag-3v1: &tag3v1
 #   episodes take session 51's ND, n_steps 3 + one-layer heads, for which the comment above gives the
 #   figures); longer runs, the paper's budget included, take the entry as before. Through the benchmark
 #   (sb3-magac benchmark --algos magac-dd maac --envs tag-6v2 --seeds 0..9 --budget 1000, session 54,
-#   docs/benchmark/six1000-s54): 397.81 +- 59.38 vs MAAC 315.42 +- 56.44 (10 seeds each, p = 0.035): first.
+#   docs/benchmark/six1000-s54): 397.81 +- 59.38 vs MAAC 315.42 +- 56.44 (10 seeds each, p = 0.035); but SAC
+#   given the same settings (zoo/sac.yml's budgets since session 54) scores 352.43 +- 55.87 (10 seeds): +45.38,
+#   p = 0.22, a tie.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
