@@ -126,10 +126,15 @@ def finished(path: Path) -> dict[str, Any] | None:
     return info if "score" in info and not info.get("interrupted") else None
 
 
+def grid_budget(spec: BenchmarkSpec, env_id: str) -> int:
+    """A run's budget on ``env_id`` in agent-steps: the grid's episodes x 25 env steps x learning agents."""
+    return spec.episodes * EPISODE_STEPS * learners(env_id, env_kwargs_for(spec, env_id))
+
+
 def run_params(spec: BenchmarkSpec, algo: str, env_id: str) -> tuple[dict[str, Any], int]:
     """The ``-params`` of a fresh run of (algo, env id) in this grid (its ``-params``, the budget, a replay
     buffer no larger than the budget) and the budget in agent-steps."""
-    total = spec.episodes * EPISODE_STEPS * learners(env_id, env_kwargs_for(spec, env_id))
+    total = grid_budget(spec, env_id)
     params: dict[str, Any] = {**spec.params, "n_timesteps": total}
     entry, _ = for_budget(hyperparams_for(algo, env_id)[0], total)
     buffer = params.get("buffer_size", entry.get("buffer_size", 1_000_000))
@@ -386,10 +391,9 @@ def check_params(spec: BenchmarkSpec) -> None:
     if not spec.params:
         return
     for env_id in spec.envs:
-        env_kwargs = env_kwargs_for(spec, env_id)
-        total = spec.episodes * EPISODE_STEPS * learners(env_id, env_kwargs)
+        total = grid_budget(spec, env_id)
         for algo in spec.algos:
-            resolve_config(algo, env_id, spec.params, env_kwargs, budget=total)
+            resolve_config(algo, env_id, spec.params, env_kwargs_for(spec, env_id), budget=total)
 
 
 def benchmark(spec: BenchmarkSpec, workers: int = 1, worker_only: bool = False,
