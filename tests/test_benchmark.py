@@ -504,3 +504,43 @@ def test_a_report_names_the_runs_trained_with_other_settings_than_the_zoo_gives_
     assert "other settings" not in capsys.readouterr().err
     assert main([*grid, "0", "1", "2", "--budget", "80"]) == 0  # the budget is part of what a run records
     assert "masac on cover-3: 3 runs, buffer_size, gamma, n_timesteps" in capsys.readouterr().err
+
+
+def _compare_runs():
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "compare_runs.py"
+    spec = importlib.util.spec_from_file_location("compare_runs", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_compare_runs_gives_the_tables_statistics_and_refuses_a_seed_counted_twice(
+        tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    from scipy import stats
+
+    compare_runs = _compare_runs()
+    scores = {"a": [10.0, 12.0, 14.0], "b": [1.0, 2.0, 3.0, 4.0]}
+    for group, values in scores.items():
+        for seed, score in enumerate(values):
+            run = tmp_path / group / f"cover-3_{seed + 1}"
+            run.mkdir(parents=True)
+            (run / "results.json").write_text(json.dumps({"seed": seed, "score": score, "interrupted": False}))
+    compare_runs.main(["--a", str(tmp_path / "a"), "--b", str(tmp_path / "b" / "*")])
+    out = capsys.readouterr().out
+    welch = stats.ttest_ind(scores["a"], scores["b"], equal_var=False)
+    # means 12 and 2.5; CIs t(2) 4.303 * 2 / sqrt(3) = 4.97 and t(3) 3.182 * 1.29 / 2 = 2.05
+    assert "a: 12.00 ± 4.97 (3 seeds: 0: 10.00, 1: 12.00, 2: 14.00)" in out
+    assert "b: 2.50 ± 2.05 (4 seeds" in out
+    assert f"a - b: +9.50, Welch t = {welch.statistic:.2f}, p = {welch.pvalue:.3f}: larger than both CIs" in out
+    verdicts = [compare_runs.compare(dict(enumerate(a)), dict(enumerate(b)))["verdict"]
+                for a, b in [([5.0, 7.0], [4.0, 6.0]), ([0.0, 20.0], [0.9, 1.0, 1.1]), ([3.0, 5.0], [2.0, 6.0])]]
+    assert verdicts == ["inside both CIs", "larger than b's CI only", "behind"]
+    with pytest.raises(SystemExit, match="seed 0 is in the group twice"):
+        compare_runs.load_group([str(tmp_path / "a"), str(tmp_path / "a" / "cover-3_1" / "results.json")])
+    (tmp_path / "a" / "cover-3_1" / "results.json").write_text(json.dumps({"seed": 0, "interrupted": True}))
+    with pytest.raises(SystemExit, match="interrupted run"):
+        compare_runs.load_group([str(tmp_path / "a")])
+    with pytest.raises(SystemExit, match="no such file or folder"):
+        compare_runs.load_group([str(tmp_path / "missing")])
