@@ -171,7 +171,8 @@ tag-3v1: &tag3v1
 #   (sb3-magac benchmark --algos magac-dd maac --envs tag-6v2 --seeds 0..9 --budget 1000, session 54,
 #   docs/benchmark/six1000-s54): 397.81 +- 59.38 vs MAAC 315.42 +- 56.44 (10 seeds each, p = 0.035); but SAC
 #   given the same settings (zoo/sac.yml's budgets since session 54) scores 352.43 +- 55.87 (10 seeds): +45.38,
-#   p = 0.22, a tie.
+#   p = 0.22, a tie. Seeds 10-19 of both (session 55, fixed in advance; docs/benchmark/six1000-s55): 390.97 +-
+#   61.53 vs SAC 361.15 +- 60.61; over 20 seeds 394.39 +- 39.24 vs 356.79 +- 37.85, +37.60, p = 0.15: still a tie.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000

@@ -82,7 +82,8 @@ tag-3v1: &tag3v1
 # Since session 54, runs of at most 1000 episodes (150000 agent-steps) take MAGAC-DD's short-budget
 #   settings (n-step returns, one-layer heads; zoo/magac-dd.yml), which lift SAC as much as MAGAC-DD there:
 #   sb3-magac train --algo sac --env tag-6v2 -n 150000 --seed s --final-episodes 1000 -params
-#   buffer_size:150000 n_steps:3 'policy_kwargs:{net_arch: [128]}', seeds 0-9 (docs/results.md, session 54).
+#   buffer_size:150000 n_steps:3 'policy_kwargs:{net_arch: [128]}', seeds 0-9 (docs/results.md, session 54):
+#   352.43 +- 55.87; seeds 10-19 through the benchmark (session 55) 361.15 +- 60.61, 356.79 +- 37.85 over 20.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
