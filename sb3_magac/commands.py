@@ -268,8 +268,10 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
               + ", ".join(res["resumed_first"]))
     worked = res["worked"]
     if not args.report:  # --report opens no queue
-        print(f"benchmark on {res['storage']}: {res['added']} runs queued now, {worked.trained} trained by this "
-              "worker" + (f", {worked.found} found finished" if worked.found else "")
+        head = (f"benchmark worker on {res['storage']}:" if args.worker  # a worker queues nothing
+                else f"benchmark on {res['storage']}: {res['added']} runs queued now,")
+        print(f"{head} {worked.trained} trained by this worker"
+              + (f", {worked.found} found finished" if worked.found else "")
               + (f", {worked.failed} failed (see above; re-running the command queues them again)"
                  if worked.failed else ""))
     if args.worker and not res["queued_total"]:

@@ -71,11 +71,12 @@ def test_tiny_grid_two_workers_each_run_once(tmp_path: Path) -> None:
     assert not list((tmp_path / "bm").glob("sac/*/results.json"))
     one = bench(tmp_path, *grown, "--worker", "--max-runs", "1")  # stops after one run, between runs
     assert one.returncode == 0, one.stderr
-    assert "0 runs queued now, 1 trained by this worker" in one.stdout
+    assert "benchmark worker on sqlite:" in one.stdout and ": 1 trained by this worker" in one.stdout
+    assert "queued now" not in one.stdout
     assert len(list((tmp_path / "bm").glob("sac/cover-3_*/results.json"))) == 1
     more = bench(tmp_path, *grown, "--worker")
     assert more.returncode == 0, more.stderr
-    assert "0 runs queued now, 1 trained by this worker" in more.stdout and "failed" not in more.stdout
+    assert ": 1 trained by this worker" in more.stdout and "failed" not in more.stdout
     assert {p: p.stat().st_mtime for p in before} == before
     assert len(list((tmp_path / "bm").glob("sac/cover-3_*/results.json"))) == 2
     report = bench(tmp_path, *grown, "--report")
