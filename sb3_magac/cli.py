@@ -95,7 +95,7 @@ def _model_args(p: argparse.ArgumentParser, n_episodes: int) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = Parser(prog="sb3-magac", description=__doc__.splitlines()[0])
+    parser = Parser(prog="sb3-magac", description=__doc__.splitlines()[0].replace("``", ""))
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
 
     train = sub.add_parser("train", help="train an agent into the logs folder")

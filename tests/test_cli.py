@@ -560,4 +560,5 @@ def test_console_script_and_module_agree(tmp_path: Path) -> None:
     assert a.returncode == b.returncode == 0 and a.stdout == b.stdout
     for verb in ("train", "evaluate", "enjoy", "record-video", "plot", "tune"):
         assert verb in a.stdout
+    assert "sb3-magac (also python -m sb3_magac)" in a.stdout and "``" not in a.stdout  # no RST quotes in --help
     assert shutil.which("sb3-magac", path=str(SCRIPT.parent))
