@@ -164,15 +164,18 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--algos", nargs="+",
                        help=f"algorithms (default: {' '.join(BENCHMARK_ALGOS)}; with --transfer: magac)")
     bench.add_argument("--envs", nargs="+", help="env ids (default: cover-3 formation-3 tag-3v1)")
-    bench.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
-    bench.add_argument("--budget", type=_budget, default="paper", help="'paper' (5000 episodes) or episodes")
-    bench.add_argument("-f", "--log-folder", type=_folder, default="logs/benchmark")
+    bench.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2],
+                       help="seeds of each (algo, env) (default: 0 1 2)")
+    bench.add_argument("--budget", type=_budget, default="paper",
+                       help="'paper' (5000 episodes, the default) or training episodes per run")
+    bench.add_argument("-f", "--log-folder", type=_folder, default="logs/benchmark",
+                       help="runs, queue, tables and figures (default: logs/benchmark)")
     bench.add_argument("--eval-episodes", type=int, default=1000, help="final episodes per run (the paper: 1000)")
     bench.add_argument("--curve-evals", type=int, default=10, help="evaluations per run for the curves")
-    bench.add_argument("--curve-episodes", type=int, default=20)
+    bench.add_argument("--curve-episodes", type=int, default=20, help="episodes per curve evaluation (default: 20)")
     bench.add_argument("--checkpoints", type=int, default=5, help="resume points per run")
     bench.add_argument("--storage", help="optuna storage URL (default: sqlite in the logs folder)")
-    bench.add_argument("--study-name", default="benchmark")
+    bench.add_argument("--study-name", default="benchmark", help="the queue's name in --storage (default: benchmark)")
     bench.add_argument("--heartbeat", type=int, default=30, help="seconds; dead workers' runs return after 4")
     bench.add_argument("--workers", type=int, default=1,
                        help="worker processes on this machine; 0: only queue the grid (for --worker processes)")
