@@ -75,7 +75,7 @@ def _common(p: argparse.ArgumentParser, env_default: str = "cover-3") -> None:
     p.add_argument("--algo", default="magac", help="magac, sac, ... (the zoo's file name)")
     p.add_argument("--env", default=env_default, help="env id: cover-N, formation-N, tag-PvQ, or an mpe2 module")
     p.add_argument("-f", "--log-folder", type=_folder, default="logs", help="the logs folder (rl-zoo layout)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="random seed of the run or evaluation (default: 0)")
     p.add_argument("--env-kwargs", nargs="+", metavar="KEY:VALUE", help="env keyword arguments (YAML values)")
     p.add_argument("--device", default="auto", help="torch device: auto, cpu, cuda")
     p.add_argument("--threads", type=int, default=1, help="torch threads (1 is fastest for these small nets)")
@@ -106,15 +106,16 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--eval-episodes", type=int, default=20, help="whole episodes per evaluation")
     train.add_argument("--final-episodes", type=int, default=200, help="episodes scored at the end (0: none)")
     train.add_argument("--save-freq", type=int, default=-1, help="checkpoint every F agent-steps")
-    train.add_argument("--save-replay-buffer", action="store_true")
+    train.add_argument("--save-replay-buffer", action="store_true",
+                       help="save the replay buffer with the model and its checkpoints (-i loads it to go on)")
     train.add_argument("-params", "--hyperparams", nargs="+", metavar="KEY:VALUE", help="override zoo keys")
     train.add_argument("-tb", "--tensorboard-log",
                        help="a tensorboard folder shared by runs: <DIR>/<env>/<algo>_<i> (default: the run folder)")
-    train.add_argument("--no-tensorboard", action="store_true")
+    train.add_argument("--no-tensorboard", action="store_true", help="write no tensorboard events")
     train.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                        help="progress bar (default: when stdout is a terminal)")
     train.add_argument("-i", "--trained-agent", help="continue training this model zip")
-    train.add_argument("--verbose", type=int, default=1)
+    train.add_argument("--verbose", type=int, default=1, help="SB3's verbosity: 0, 1 (default) or 2")
     train.set_defaults(func=cmd_train, argv=None)
 
     for name, n_episodes, helptext in (("evaluate", 100, "score a trained agent"),
@@ -135,7 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
     plot = sub.add_parser("plot", help="learning curves over seeds and the final-score table")
     plot.add_argument("-f", "--log-folder", type=_folder, nargs="+", default=["logs"],
                       help="one or more logs folders")
-    plot.add_argument("--env", default="cover-3")
+    plot.add_argument("--env", default="cover-3", help="the env id whose runs to plot (default: cover-3)")
     plot.add_argument("--algo", nargs="+", help="algorithms to show (default: all found)")
     plot.add_argument("-o", "--output", help="the PNG (default: <log_folder>/<env>_plot.png); .md/.csv beside")
     plot.add_argument("--random-episodes", type=int, default=100, help="episodes for the random line (0: none)")
@@ -149,15 +150,16 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--n-jobs", type=int, default=1, help="trials in parallel threads of this process")
     tune.add_argument("--sampler", default="tpe", help="tpe or random")
     tune.add_argument("--pruner", default="median", help="median or none")
-    tune.add_argument("--n-startup-trials", type=int, default=5)
+    tune.add_argument("--n-startup-trials", type=int, default=5,
+                      help="random trials before the sampler and pruner start (default: 5)")
     tune.add_argument("--n-evaluations", type=int, default=4, help="evaluations per trial (pruning points)")
-    tune.add_argument("--eval-episodes", type=int, default=50)
+    tune.add_argument("--eval-episodes", type=int, default=50, help="whole episodes per evaluation (default: 50)")
     tune.add_argument("-n", "--n-timesteps", type=_steps, default=-1, help="budget per trial (default: zoo)")
-    tune.add_argument("--n-envs", type=_positive)
+    tune.add_argument("--n-envs", type=_positive, help="env copies per trial (default: zoo)")
     tune.add_argument("-params", "--hyperparams", nargs="+", metavar="KEY:VALUE", help="fixed overrides")
     tune.add_argument("--timeout", type=float, help="seconds")
-    tune.add_argument("--sampler-seed", type=int)
-    tune.add_argument("--verbose", type=int, default=0)
+    tune.add_argument("--sampler-seed", type=int, help="the sampler's seed (default: none, optuna draws one)")
+    tune.add_argument("--verbose", type=int, default=0, help="the trials' SB3 verbosity (default: 0)")
     tune.set_defaults(func=cmd_tune)
 
     bench = sub.add_parser("benchmark", help="algorithms x envs x seeds from a shared queue; Table 2 and figures")
@@ -189,23 +191,25 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--transfer", action="store_true",
                        help="MAGAC on cover/formation-{3,5,10} with fixed-size observations; the N=3 models "
                             "run untouched at every N (logs in <log_folder>/transfer)")
-    bench.add_argument("--env-kwargs", nargs="+", metavar="KEY:VALUE")
+    bench.add_argument("--env-kwargs", nargs="+", metavar="KEY:VALUE",
+                       help="env keyword arguments for every run (YAML values); part of the queue's run settings")
     bench.add_argument("-params", "--hyperparams", nargs="+", metavar="KEY:VALUE",
                        help="overrides of every run's zoo entry (e.g. learning_rate:lin_0.001); part of the "
                             "queue's run settings")
-    bench.add_argument("--device", default="auto")
-    bench.add_argument("--threads", type=int, default=1)
+    bench.add_argument("--device", default="auto", help="torch device: auto, cpu, cuda")
+    bench.add_argument("--threads", type=int, default=1, help="torch threads per worker (default: 1)")
     bench.set_defaults(func=cmd_benchmark)
 
     demo = sub.add_parser("demo", help="a short MAGAC run on cover-3: model zip, score, learning curve")
-    demo.add_argument("--env", default="cover-3")
-    demo.add_argument("--env-steps", type=int, default=25_000)
-    demo.add_argument("--n-envs", type=_positive, default=1)
-    demo.add_argument("--seed", type=int, default=0)
-    demo.add_argument("--eval-episodes", type=int, default=200)
-    demo.add_argument("--out", default="demo-run")
-    demo.add_argument("--threads", type=int, default=1)
-    demo.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None)
+    demo.add_argument("--env", default="cover-3", help="env id (default: cover-3)")
+    demo.add_argument("--env-steps", type=int, default=25_000, help="training env steps (default: 25000)")
+    demo.add_argument("--n-envs", type=_positive, default=1, help="env copies (default: 1)")
+    demo.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    demo.add_argument("--eval-episodes", type=int, default=200, help="episodes of the final score (default: 200)")
+    demo.add_argument("--out", default="demo-run", help="the logs folder (default: demo-run)")
+    demo.add_argument("--threads", type=int, default=1, help="torch threads (default: 1)")
+    demo.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                      help="progress bar (default: when stdout is a terminal)")
     demo.set_defaults(func=cmd_demo)
     return parser
 

@@ -562,3 +562,15 @@ def test_console_script_and_module_agree(tmp_path: Path) -> None:
         assert verb in a.stdout
     assert "sb3-magac (also python -m sb3_magac)" in a.stdout and "``" not in a.stdout  # no RST quotes in --help
     assert shutil.which("sb3-magac", path=str(SCRIPT.parent))
+
+
+def test_every_option_of_every_verb_says_what_it_is() -> None:
+    import argparse
+
+    from sb3_magac.cli import build_parser
+
+    verbs = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)).choices
+    assert {"train", "evaluate", "enjoy", "record-video", "plot", "tune", "benchmark", "demo"} <= set(verbs)
+    silent = {name: [a.option_strings[-1] for a in parser._actions if a.option_strings and not a.help]
+              for name, parser in verbs.items()}
+    assert not any(silent.values()), f"options without a help text: {silent}"
