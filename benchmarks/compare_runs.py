@@ -1,5 +1,5 @@
 """Two groups of finished runs, side by side: mean and 95% CI over seeds, Welch's t-test, and the
-benchmark's verdict on the margin (``sb3_magac.report.leads``: larger than both CIs, one, or none).
+benchmark's verdict on the margin (``sb3_magac.report.margin_verdict``: larger than both CIs, one, or none).
 
 Each argument is a run's ``results.json`` (as ``train`` and ``benchmark`` write it) or a folder searched
 for them; a group is the files after ``--a`` / ``--b``. A seed found twice in a group is an error (the same
@@ -21,6 +21,7 @@ import numpy as np
 from scipy import stats
 
 from sb3_magac.common.evaluation import confidence_interval
+from sb3_magac.report import margin_verdict
 
 
 def load_group(patterns: list[str]) -> dict[int, float]:
@@ -54,11 +55,8 @@ def compare(a: dict[int, float], b: dict[int, float]) -> dict[str, Any]:
     margin = float(xa.mean() - xb.mean())
     ci_a, ci_b = confidence_interval(xa), confidence_interval(xb)
     test = stats.ttest_ind(xa, xb, equal_var=False)
-    verdict = ("behind" if margin <= 0 else "larger than both CIs" if margin > max(ci_a, ci_b)
-               else "larger than a's CI only" if margin > ci_a else "larger than b's CI only" if margin > ci_b
-               else "inside both CIs")
     return {"a": (float(xa.mean()), ci_a, len(xa)), "b": (float(xb.mean()), ci_b, len(xb)), "margin": margin,
-            "t": float(test.statistic), "p": float(test.pvalue), "verdict": verdict}
+            "t": float(test.statistic), "p": float(test.pvalue), "verdict": margin_verdict(margin, ci_a, ci_b)}
 
 
 def main(argv: list[str] | None = None) -> None:

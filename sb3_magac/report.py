@@ -142,6 +142,18 @@ def write_report(spec: BenchmarkSpec, found: Finished) -> dict[str, Any]:
 OURS = ("magac", "magac-dd")
 
 
+def margin_verdict(margin: float, ci_a: float, ci_b: float, a: str = "a", b: str = "b") -> str:
+    """Row a's lead ``margin`` over row b against both rows' 95% CIs, in words: the reading of "best with a
+    margin larger than the CI" (Table 2) that the report and ``benchmarks/compare_runs.py`` give."""
+    if np.isnan([ci_a, ci_b]).any():
+        return "no CI to compare with"
+    if margin <= 0:
+        return "behind"
+    over_a, over_b = margin > ci_a, margin > ci_b
+    return ("larger than both CIs" if over_a and over_b else f"larger than {a}'s CI only" if over_a
+            else f"larger than {b}'s CI only" if over_b else "inside both CIs")
+
+
 def leads(rows: list[dict[str, Any]], envs: Sequence[str]) -> list[str]:
     """Per env id, the better MAGAC row (MAGAC or MAGAC-DD) against the best baseline, the margin against
     both rows' 95% CIs: the reading of "best with a margin larger than the CI" (Table 2), in words."""
@@ -153,11 +165,7 @@ def leads(rows: list[dict[str, Any]], envs: Sequence[str]) -> list[str]:
             continue
         a, b = ours[0], theirs[0]
         margin = a["score"] - b["score"]
-        over = [margin > r["ci95"] for r in (a, b)]
-        verdict = ("no CI to compare with" if np.isnan([a["ci95"], b["ci95"]]).any()
-                   else "behind" if margin <= 0 else "larger than both CIs" if all(over)
-                   else f"larger than {a['algo']}'s CI only" if over[0]
-                   else f"larger than {b['algo']}'s CI only" if over[1] else "inside both CIs")
+        verdict = margin_verdict(margin, a["ci95"], b["ci95"], a["algo"], b["algo"])
         single = " (a one-seed CI is over episodes, not seeds)" if "episodes" in (a["ci_over"], b["ci_over"]) else ""
         out.append(f"- {env_id}: {a['algo']} {margin:+.2f} on {b['algo']} (CIs ± {a['ci95']:.2f}, "
                    f"± {b['ci95']:.2f}): {verdict}{single}")
