@@ -173,6 +173,8 @@ tag-3v1: &tag3v1
 #   given the same settings (zoo/sac.yml's budgets since session 54) scores 352.43 +- 55.87 (10 seeds): +45.38,
 #   p = 0.22, a tie. Seeds 10-19 of both (session 55, fixed in advance; docs/benchmark/six1000-s55): 390.97 +-
 #   61.53 vs SAC 361.15 +- 60.61; over 20 seeds 394.39 +- 39.24 vs 356.79 +- 37.85, +37.60, p = 0.15: still a tie.
+#   Seeds 20-39 of both (session 56, fixed in advance; docs/benchmark/six1000-s56): 352.25 +- 20.72 vs SAC
+#   389.48 +- 64.18; over 40 seeds 373.32 +- 22.09 vs 373.14 +- 35.64, +0.18, p = 0.99: a tie, level in the mean.
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000

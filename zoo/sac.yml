@@ -84,6 +84,7 @@ tag-3v1: &tag3v1
 #   sb3-magac train --algo sac --env tag-6v2 -n 150000 --seed s --final-episodes 1000 -params
 #   buffer_size:150000 n_steps:3 'policy_kwargs:{net_arch: [128]}', seeds 0-9 (docs/results.md, session 54):
 #   352.43 +- 55.87; seeds 10-19 through the benchmark (session 55) 361.15 +- 60.61, 356.79 +- 37.85 over 20.
+#   Seeds 20-39 (session 56) 389.48 +- 64.18; over 40 seeds 373.14 +- 35.64 (MAGAC-DD 373.32 +- 22.09).
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000
