@@ -7,6 +7,18 @@ import torch as th
 
 from sb3_magac.common.buffers import MultiAgentReplayBufferSamples
 from sb3_magac.experiment import RandomAgent, score
+from sb3_magac.wrappers import make_vec_env
+
+PO = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}  # fixed-size observations for any N
+
+
+def seeded_model(cls, policy: str, small: dict, env_id: str = "cover-3", n_envs: int = 1, learning_starts: int = 100,
+                 env_kwargs: dict | None = None, **kwargs):
+    """``cls(policy, ...)`` seeded, on a seeded VecEnv of ``env_id`` (``env_kwargs`` for the env), with the test
+    file's small networks (``small``) unless ``policy_kwargs`` is given."""
+    kwargs.setdefault("policy_kwargs", dict(small))
+    env = make_vec_env(env_id, n_envs=n_envs, seed=0, **(env_kwargs or {}))
+    return cls(policy, env, seed=0, learning_starts=learning_starts, **kwargs)
 
 
 def fixed_batch(model, batch: int = 8, seed: int = 1, per_agent: bool = False) -> MultiAgentReplayBufferSamples:

@@ -3,24 +3,18 @@
 from __future__ import annotations
 
 import math
+from functools import partial
 
 import numpy as np
 import pytest
 import torch as th
-from helpers import assert_learns
+from helpers import PO, assert_learns, seeded_model
 
 from sb3_magac.maac import MAAC, MAACPolicy
 from sb3_magac.wrappers import make_vec_env
 
 SMALL = {"hidden_dim": 32, "n_heads": 4, "net_arch": [32]}
-PO = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}  # fixed-size observations for any N
-
-
-def small_model(env_id: str = "cover-3", n_envs: int = 2, **kwargs) -> MAAC:
-    kwargs.setdefault("policy_kwargs", dict(SMALL))
-    env_kwargs = kwargs.pop("env_kwargs", {})
-    return MAAC("MAACPolicy", make_vec_env(env_id, n_envs=n_envs, seed=0, **env_kwargs), seed=0,
-                learning_starts=kwargs.pop("learning_starts", 60), **kwargs)
+small_model = partial(seeded_model, MAAC, "MAACPolicy", SMALL, n_envs=2, learning_starts=60)
 
 
 def joint_batch(model: MAAC, batch: int = 6) -> tuple[th.Tensor, th.Tensor]:

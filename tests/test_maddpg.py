@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import copy
 import typing
+from functools import partial
 
 import numpy as np
 import pytest
 import torch as th
-from helpers import assert_learns, fixed_batch
+from helpers import PO, assert_learns, fixed_batch, seeded_model
 from stable_baselines3.common import type_aliases
 from stable_baselines3.common.vec_env import VecEnv
 
@@ -18,13 +19,7 @@ from sb3_magac.maddpg.policies import AgentLinear, clip_grad_norm_per_net
 from sb3_magac.wrappers import make_vec_env
 
 SMALL = {"net_arch": [32, 32]}
-PO = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}  # fixed-size observations for any N
-
-
-def small_model(env_id: str = "cover-3", n_envs: int = 1, env_kwargs: dict | None = None, **kwargs) -> MADDPG:
-    kwargs.setdefault("policy_kwargs", dict(SMALL))
-    kwargs.setdefault("learning_starts", 100)
-    return MADDPG("MlpPolicy", make_vec_env(env_id, n_envs=n_envs, seed=0, **(env_kwargs or {})), seed=0, **kwargs)
+small_model = partial(seeded_model, MADDPG, "MlpPolicy", SMALL, n_envs=1, learning_starts=100)
 
 
 def first_linear(module: th.nn.Module) -> AgentLinear:

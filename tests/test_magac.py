@@ -7,12 +7,13 @@ import importlib
 import subprocess
 import sys
 import warnings
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch as th
-from helpers import fixed_batch
+from helpers import PO, fixed_batch, seeded_model
 
 from sb3_magac import MAGAC, MASAC
 from sb3_magac.common.graph import AttentionAggregation, aggregate_edges, aggregate_others
@@ -21,14 +22,7 @@ from sb3_magac.masac.policies import ConcatCritic
 from sb3_magac.wrappers import MultiAgentVecEnv, make_vec_env, mpe2_module
 
 SMALL = {"hidden_dim": 32, "net_arch": [32, 32]}
-PO = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}  # fixed-size observations for any N
-
-
-def small_model(env_id: str = "cover-3", n_envs: int = 1, **kwargs) -> MAGAC:
-    kwargs.setdefault("policy_kwargs", dict(SMALL))
-    env_kwargs = kwargs.pop("env_kwargs", {})
-    return MAGAC("GraphPolicy", make_vec_env(env_id, n_envs=n_envs, seed=0, **env_kwargs), seed=0,
-                 learning_starts=kwargs.pop("learning_starts", 100), **kwargs)
+small_model = partial(seeded_model, MAGAC, "GraphPolicy", SMALL, n_envs=1, learning_starts=100)
 
 
 @pytest.mark.parametrize("how", ["mean", "sum", "max"])
