@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import torch as th
 
@@ -12,8 +14,8 @@ from sb3_magac.wrappers import make_vec_env
 PO = {"num_agent_neighbors": 2, "num_landmark_neighbors": 3}  # fixed-size observations for any N
 
 
-def seeded_model(cls, policy: str, small: dict, env_id: str = "cover-3", n_envs: int = 1, learning_starts: int = 100,
-                 env_kwargs: dict | None = None, **kwargs):
+def seeded_model(cls: type, policy: str, small: dict, env_id: str = "cover-3", n_envs: int = 1,
+                 learning_starts: int = 100, env_kwargs: dict | None = None, **kwargs: Any) -> Any:
     """``cls(policy, ...)`` seeded, on a seeded VecEnv of ``env_id`` (``env_kwargs`` for the env), with the test
     file's small networks (``small``) unless ``policy_kwargs`` is given."""
     kwargs.setdefault("policy_kwargs", dict(small))
