@@ -77,8 +77,20 @@ def _common(p: argparse.ArgumentParser, env_default: str = "cover-3") -> None:
     p.add_argument("-f", "--log-folder", type=_folder, default="logs", help="the logs folder (rl-zoo layout)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the run or evaluation (default: 0)")
     p.add_argument("--env-kwargs", nargs="+", metavar="KEY:VALUE", help="env keyword arguments (YAML values)")
-    p.add_argument("--device", default="auto", help="torch device: auto, cpu, cuda")
-    p.add_argument("--threads", type=int, default=1, help="torch threads (1 is fastest for these small nets)")
+    _torch_args(p)
+
+
+def _torch_args(p: argparse.ArgumentParser, device: bool = True) -> None:
+    """``--device`` (unless ``device`` is False) and ``--threads``, as every verb that runs torch takes them."""
+    if device:
+        p.add_argument("--device", default="auto", help="torch device: auto, cpu, cuda")
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch threads per process (default: 1, the fastest for these small nets)")
+
+
+def _progress_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar (default: when stdout is a terminal)")
 
 
 def _model_args(p: argparse.ArgumentParser, n_episodes: int) -> None:
@@ -112,8 +124,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("-tb", "--tensorboard-log",
                        help="a tensorboard folder shared by runs: <DIR>/<env>/<algo>_<i> (default: the run folder)")
     train.add_argument("--no-tensorboard", action="store_true", help="write no tensorboard events")
-    train.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                       help="progress bar (default: when stdout is a terminal)")
+    _progress_arg(train)
     train.add_argument("-i", "--trained-agent", help="continue training this model zip")
     train.add_argument("--verbose", type=int, default=1, help="SB3's verbosity: 0, 1 (default) or 2")
     train.set_defaults(func=cmd_train, argv=None)
@@ -196,8 +207,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("-params", "--hyperparams", nargs="+", metavar="KEY:VALUE",
                        help="overrides of every run's zoo entry (e.g. learning_rate:lin_0.001); part of the "
                             "queue's run settings")
-    bench.add_argument("--device", default="auto", help="torch device: auto, cpu, cuda")
-    bench.add_argument("--threads", type=int, default=1, help="torch threads per worker (default: 1)")
+    _torch_args(bench)
     bench.set_defaults(func=cmd_benchmark)
 
     demo = sub.add_parser("demo", help="a short MAGAC run on cover-3: model zip, score, learning curve")
@@ -207,9 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     demo.add_argument("--eval-episodes", type=int, default=200, help="episodes of the final score (default: 200)")
     demo.add_argument("--out", default="demo-run", help="the logs folder (default: demo-run)")
-    demo.add_argument("--threads", type=int, default=1, help="torch threads (default: 1)")
-    demo.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                      help="progress bar (default: when stdout is a terminal)")
+    _torch_args(demo, device=False)
+    _progress_arg(demo)
     demo.set_defaults(func=cmd_demo)
     return parser
 
