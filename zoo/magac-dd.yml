@@ -175,6 +175,10 @@ tag-3v1: &tag3v1
 #   61.53 vs SAC 361.15 +- 60.61; over 20 seeds 394.39 +- 39.24 vs 356.79 +- 37.85, +37.60, p = 0.15: still a tie.
 #   Seeds 20-39 of both (session 56, fixed in advance; docs/benchmark/six1000-s56): 352.25 +- 20.72 vs SAC
 #   389.48 +- 64.18; over 40 seeds 373.32 +- 22.09 vs 373.14 +- 35.64, +0.18, p = 0.99: a tie, level in the mean.
+# Session 57, at 1000 episodes: the tag-3v1 entry's critics (one shared encoder, the global critic trained) with
+#   per-agent local batches (-params train_global_critic:true local_batch:per_agent n_steps:1 'policy_kwargs:{...,
+#   net_arch: [128], critic_encoder: true}') 392.85 +- 70.66 over seeds 0-9 against these settings' 397.81 +- 59.38
+#   on the same seeds (p = 0.91); with n_steps 3 362.58, 483.66 (seeds 0-1): not adopted (docs/results.md).
 tag-6v2:
   <<: *tag3v1
   n_timesteps: 750000

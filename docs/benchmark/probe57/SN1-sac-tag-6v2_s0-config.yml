@@ -1,0 +1,13 @@
+n_timesteps: 150000
+n_envs: 2
+learning_rate: 0.00061
+buffer_size: 150000
+batch_size: 768
+gamma: 0.95
+tau: 0.02
+ent_coef: 0.02
+learning_starts: 1000
+policy_kwargs:
+  net_arch: [128]
+env_kwargs: {reward: individual}
+n_steps: 1
