@@ -126,6 +126,9 @@ cover-10:
 # Session 49: the three actor graph layers with per-pair messages (policy_kwargs aggregation: edge) at 1000
 #   episodes (the command above, seeds 0, 1): -11.08, -11.18 against this entry's -10.95, -11.52: ahead early,
 #   level at the end (docs/results.md); not adopted.
+# Session 57, at 1000 episodes: twice the width (policy_kwargs hidden_dim 256, net_arch [256, 256]) -10.74, -10.77
+#   (seeds 0-1, fixed in advance; 0.02 short of the rule's -10.74 mean), seed 2 -10.88 after it (MASAC at that width
+#   -11.25, -11.29): a lead to test on fresh seeds, at 2.4x the time; not adopted (docs/results.md).
 # Issue 3 (H=64, gamma 0.95, K=3): -9.59 +- 4.33 after 125k env steps, seed 0 (the paper's MAGAC: -18.18).
 formation-3:
   <<: *table1
