@@ -95,10 +95,12 @@ def transfer_spec(spec: BenchmarkSpec, envs: Sequence[str] | None = None) -> Ben
 
 
 def run_key(algo: str, env_id: str, seed: int) -> str:
+    """The queue's name for one grid point, ``algo|env_id|seed`` (``parse_key`` inverts it)."""
     return f"{algo}|{env_id}|{seed}"
 
 
 def parse_key(key: str) -> tuple[str, str, int]:
+    """``(algo, env_id, seed)`` from a ``run_key``."""
     algo, env_id, seed = key.split("|")
     return algo, env_id, int(seed)
 
@@ -109,6 +111,7 @@ def run_dir(spec: BenchmarkSpec, algo: str, env_id: str, seed: int) -> Path:
 
 
 def learners(env_id: str, env_kwargs: dict[str, Any]) -> int:
+    """How many learning agents ``env_id`` has with ``env_kwargs`` (episodes -> agent-steps)."""
     from .wrappers import make_vec_env
 
     env = make_vec_env(env_id, **env_kwargs)

@@ -89,11 +89,13 @@ def _torch_args(p: argparse.ArgumentParser, device: bool = True) -> None:
 
 
 def _progress_arg(p: argparse.ArgumentParser) -> None:
+    """``--progress / --no-progress``; None leaves the choice to whether stdout is a terminal."""
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: when stdout is a terminal)")
 
 
 def _model_args(p: argparse.ArgumentParser, n_episodes: int) -> None:
+    """The options of ``evaluate`` / ``enjoy`` / ``record-video``: which model to load and how long to run it."""
     p.add_argument("--exp-id", type=int, default=0, help="the run's id (0: the latest)")
     p.add_argument("--train-env", help="the env id the model was trained on, if not --env (transfer)")
     p.add_argument("--model", help="a model zip to load instead of a run folder's")
@@ -107,6 +109,7 @@ def _model_args(p: argparse.ArgumentParser, n_episodes: int) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``sb3-magac`` command line: one sub-command per job (train, evaluate, enjoy, plot, tune, benchmark, ...)."""
     parser = Parser(prog="sb3-magac", description=__doc__.splitlines()[0].replace("``", ""))
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
 
@@ -237,6 +240,7 @@ def format_warning(message: Warning | str, category: type[Warning], filename: st
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one sub-command; a user error prints one line (``sb3-magac: error: ...``) and returns 2."""
     args = build_parser().parse_args(argv)
     warnings.formatwarning = format_warning
     try:
