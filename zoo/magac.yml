@@ -129,12 +129,18 @@ cover-10:
 # Session 57, at 1000 episodes: twice the width (policy_kwargs hidden_dim 256, net_arch [256, 256]) -10.74, -10.77
 #   (seeds 0-1, fixed in advance; 0.02 short of the rule's -10.74 mean), seed 2 -10.88 after it (MASAC at that width
 #   -11.25, -11.29): a lead to test on fresh seeds, at 2.4x the time; not adopted (docs/results.md).
+# Session 58, the test fixed in advance (seeds 5-11, the command above with -params 'policy_kwargs:{hidden_dim:
+#   256, net_arch: [256, 256], ...}'): -10.81 +- 0.23 (7 seeds), above MASAC at width 256 (-10.95 +- 0.09) and at
+#   128 (-11.13 +- 0.18) on the same seeds, so by its rule runs of at most 75000 agent-steps (1000 episodes) take
+#   width 256 (budgets below; MASAC too, its best width). +0.14 on MASAC at 256 (p = 0.19): still a tie.
 # Issue 3 (H=64, gamma 0.95, K=3): -9.59 +- 4.33 after 125k env steps, seed 0 (the paper's MAGAC: -18.18).
 formation-3:
   <<: *table1
   gamma: 0.95
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 3, encoder_mode: separate,
                   critic_encoder: false}
+  budgets:
+    75000: {policy_kwargs: {hidden_dim: 256, net_arch: [256, 256]}}
 
 # the paper's Table 1 at the paper's budget (not tuned here)
 formation-10:

@@ -45,10 +45,15 @@ cover-10:
 # At the paper's budget (sb3-magac benchmark --algos magac masac --envs formation-3 --seeds 0 1 2 3 4
 #   --budget paper, session 29): -9.85 +- 0.41; MAGAC -9.59 +- 0.15 (p = 0.15). Seeds 5-7 (session 41,
 #   -f docs/benchmark/f3-paper): -10.12, -10.09, -9.92, so -9.92 +- 0.23 over 8; MAGAC -9.57 +- 0.09 (p = 0.007).
+# Session 58, at 1000 episodes (seeds 5-11, fixed in advance beside MAGAC at the same width; docs/results.md):
+#   width 256 (policy_kwargs hidden_dim 256, net_arch [256, 256]) -10.95 +- 0.09 against this entry's -11.13 +-
+#   0.18 on the same seeds (+0.18, p = 0.050), so runs of at most 75000 agent-steps take it (budgets below).
 formation-3:
   <<: *table1
   gamma: 0.95
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], encoder_mode: separate, critic_encoder: false}
+  budgets:
+    75000: {policy_kwargs: {hidden_dim: 256, net_arch: [256, 256]}}
 
 # the paper's Table 1 at the paper's budget (not tuned here)
 formation-10:
