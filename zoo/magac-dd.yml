@@ -51,12 +51,15 @@ cover-10:
                   critic_graph_layers: 0, encoder_init: default, critic_encoder: false}
 
 # MAGAC's formation-3 entry (zoo/magac.yml: Table 1 with gamma 0.95; since session 21 critics on the raw
-#   observations) with the dual critic (not run here: the paper has no MAGAC-DD formation row)
+#   observations; since session 58 width 256 for runs of up to 1000 episodes) with the dual critic (not run
+#   here: the paper has no MAGAC-DD formation row)
 formation-3:
   <<: *table1
   gamma: 0.95
   policy_kwargs: {hidden_dim: 128, net_arch: [128, 128], n_graph_layers: 3, encoder_mode: separate,
                   critic_encoder: false}
+  budgets:
+    75000: {policy_kwargs: {hidden_dim: 256, net_arch: [256, 256]}}
 
 # the paper's Table 1 at the paper's budget (not tuned here)
 formation-10:
