@@ -133,6 +133,8 @@ cover-10:
 #   256, net_arch: [256, 256], ...}'): -10.81 +- 0.23 (7 seeds), above MASAC at width 256 (-10.95 +- 0.09) and at
 #   128 (-11.13 +- 0.18) on the same seeds, so by its rule runs of at most 75000 agent-steps (1000 episodes) take
 #   width 256 (budgets below; MASAC too, its best width). +0.14 on MASAC at 256 (p = 0.19): still a tie.
+# Session 59, seeds 12-16 added as one last look fixed in advance: -10.67 +- 0.21 against MASAC at 256 -10.98 +-
+#   0.10 over seeds 5-16 (12 each), +0.31, p = 0.009: MAGAC first at 1000 episodes (docs/results.md).
 # Issue 3 (H=64, gamma 0.95, K=3): -9.59 +- 4.33 after 125k env steps, seed 0 (the paper's MAGAC: -18.18).
 formation-3:
   <<: *table1
