@@ -195,6 +195,17 @@ def enqueue(study: Any, spec: BenchmarkSpec) -> int:
     return added
 
 
+def pending_and_new(study: Any, spec: BenchmarkSpec) -> tuple[list[str], list[str]]:
+    """The keys of the queue's waiting or running runs (of any grid), and those of ``spec``'s grid that the
+    queue has never had (``enqueue`` would add them)."""
+    states = _optuna().trial.TrialState
+    trials = study.get_trials(deepcopy=False)
+    pending = sorted({k for t in trials if t.state in (states.WAITING, states.RUNNING)
+                      and (k := t.user_attrs.get("run")) is not None})
+    known = {t.user_attrs.get("run") for t in trials}
+    return pending, [k for k in grid_keys(spec) if k not in known]
+
+
 def progress(spec: BenchmarkSpec, key: str) -> int:
     """The agent-steps of a run's last checkpoint (0: none, so it starts from scratch)."""
     found = checkpoints(run_dir(spec, *parse_key(key)))

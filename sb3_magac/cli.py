@@ -180,7 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--algos", nargs="+",
                        help=f"algorithms (default: {' '.join(BENCHMARK_ALGOS)}; with --transfer: magac)")
     bench.add_argument("--envs", nargs="+", help="env ids (default: cover-3 formation-3 tag-3v1)")
-    bench.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2],
+    bench.add_argument("--seeds", nargs="+", type=int,
                        help="seeds of each (algo, env) (default: 0 1 2)")
     bench.add_argument("--budget", type=_budget, default="paper",
                        help="'paper' (5000 episodes, the default) or training episodes per run")

@@ -22,8 +22,10 @@ from .hyperparams import algo_class, parse_overrides
 from .plotting import plot_monitor
 from .runs import EVAL_SEED, atomic_write, find_run_dir, load_model, model_path
 
-# benchmark's default grid of algorithms (with --transfer: magac alone)
+# benchmark's default grid (with --transfer: magac alone)
 BENCHMARK_ALGOS = ["magac", "magac-dd", "masac", "maac", "maddpg", "sac"]
+BENCHMARK_ENVS = ["cover-3", "formation-3", "tag-3v1"]
+BENCHMARK_SEEDS = [0, 1, 2]
 # the fastest-learning cover-3 setting measured (docs/results.md), as in tests/test_learning.py; applied on top
 # of the zoo's cover-3 entry (mappings merge key by key), so the critic keys pin the fast H=64 mean critic
 DEMO_PARAMS = {"gamma": 0.95, "global_reward": "reward", "n_envs": 1,
@@ -232,17 +234,38 @@ def worker_args(argv: list[str]) -> list[str]:
     return [*out, "--worker"]
 
 
+def _check_implied_grid(spec: Any, queue: tuple[str, Any]) -> None:
+    """Refuse to add the default grid's runs, implied by a ``benchmark`` with no ``--algos`` / ``--envs`` /
+    ``--seeds``, to a queue that has waiting or running runs: working a queue is ``--worker``, and the default
+    grid's 54 runs (days of CPU at the paper's budget) would be taken after the queued ones. A queue that holds
+    the default grid already (a bare ``benchmark`` run again, to resume it) adds nothing and is not refused."""
+    from .benchmark import pending_and_new
+
+    storage, study = queue
+    pending, new = pending_and_new(study, spec)
+    if not (pending and new):
+        return
+    flags = f"--algos {' '.join(spec.algos)} --envs {' '.join(spec.envs)} --seeds {' '.join(map(str, spec.seeds))}"
+    raise CliError(
+        f"no --algos, --envs or --seeds given, so this would queue {len(new)} runs of the default grid beside the "
+        f"{len(pending)} waiting or running runs in {storage} ({', '.join(pending[:3])}"
+        f"{', ...' if len(pending) > 3 else ''}); nothing was queued: to work on that queue, start workers with "
+        f"`sb3-magac benchmark -f {spec.log_folder} --worker` and its --budget and run settings; to queue the "
+        f"default grid too, name it: {flags}")
+
+
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """The grid of algorithms x env ids x seeds, from a shared queue; then Table 2 and the figures."""
     from .benchmark import BenchmarkSpec, benchmark, open_queue, transfer_spec, withdraw
 
     _threads(args.threads)
-    envs = args.envs or ["cover-3", "formation-3", "tag-3v1"]
+    envs = args.envs or BENCHMARK_ENVS
     algos = [a.lower() for a in args.algos or BENCHMARK_ALGOS]
+    implied = not (args.algos or args.envs or args.seeds)  # the default grid, named by no flag
     if args.transfer and args.algos and algos != ["magac"]:
         raise CliError(f"--transfer trains and transfers MAGAC only (no baseline runs at another N than it was "
                        f"trained on); drop --algos {' '.join(args.algos)}, or benchmark them without --transfer")
-    spec = BenchmarkSpec(algos=algos, envs=envs, seeds=args.seeds,
+    spec = BenchmarkSpec(algos=algos, envs=envs, seeds=args.seeds or BENCHMARK_SEEDS,
                          episodes=args.budget, log_folder=Path(args.log_folder), eval_episodes=args.eval_episodes,
                          curve_evals=args.curve_evals, curve_episodes=args.curve_episodes,
                          checkpoints=args.checkpoints, storage=args.storage, study_name=args.study_name,
@@ -259,6 +282,8 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
               + "".join(f"\n  running, left alone (stop its worker to stop it): {key}" for key in running)
               + ("\na later benchmark whose grid holds a withdrawn run queues it again" if withdrawn else ""))
         return 0
+    if implied and not (args.worker or args.report):
+        _check_implied_grid(spec, open_queue(spec))
     worker_argv = None
     if args.workers > 1:
         worker_argv = [sys.executable, "-m", "sb3_magac", *worker_args(sys.argv[1:])]

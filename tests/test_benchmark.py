@@ -139,6 +139,31 @@ def test_a_worker_with_other_run_settings_than_the_queue_is_refused(tmp_path: Pa
     assert "episodes: there 12, here 20" in other.stderr and "another -f" in other.stderr
 
 
+def test_no_grid_flags_beside_a_queue_are_refused_until_the_grid_is_named(tmp_path: Path, capsys) -> None:
+    """``benchmark`` with no --algos / --envs / --seeds means the default grid (54 runs): beside a queue with
+    waiting runs that is a slip for ``--worker`` (session 60), so it queues nothing and names both fixes; once
+    the queue holds the default grid, the bare command (to resume it) is not refused."""
+    from sb3_magac.cli import main
+
+    queued = bench(tmp_path, "--algos", *ALGOS, "--budget", "12", "--workers", "0")
+    assert queued.returncode == 0 and "4 runs queued now" in queued.stdout, queued.stderr
+    settings = ["--budget", "12", "--eval-episodes", "10", "--curve-evals", "2", "--curve-episodes", "5",
+                "--checkpoints", "2", "-f", str(tmp_path / "bm"), "--workers", "0"]
+    assert main(["benchmark", *settings]) == 2
+    err = capsys.readouterr().err
+    assert "would queue 50 runs of the default grid beside the 4 waiting or running runs" in err, err
+    assert "(magac|cover-3|0, magac|cover-3|1, masac|cover-3|0, ...)" in err and "nothing was queued" in err
+    assert f"sb3-magac benchmark -f {tmp_path / 'bm'} --worker" in err
+    assert sorted(t.user_attrs["run"] for t in _trials(tmp_path)) == sorted(
+        f"{a}|cover-3|{s}" for a in ALGOS for s in (0, 1))  # the queue as it was
+    named = err.split("name it: ")[1].split()
+    assert named[:2] == ["--algos", "magac"] and "--seeds" in named
+    assert main(["benchmark", *named, *settings]) == 0  # the default grid, named: queued beside the other runs
+    assert "50 runs queued now" in capsys.readouterr().out
+    assert main(["benchmark", *settings]) == 0  # the bare command again: the default grid is all queued
+    assert "0 runs queued now" in capsys.readouterr().out and len(_trials(tmp_path)) == 54
+
+
 def test_worker_children_never_start_workers_of_their_own() -> None:
     from sb3_magac.commands import worker_args
 
