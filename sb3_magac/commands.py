@@ -247,8 +247,9 @@ def _check_implied_grid(spec: Any, queue: tuple[str, Any]) -> None:
         return
     flags = f"--algos {' '.join(spec.algos)} --envs {' '.join(spec.envs)} --seeds {' '.join(map(str, spec.seeds))}"
     raise CliError(
-        f"no --algos, --envs or --seeds given, so this would queue {len(new)} runs of the default grid beside the "
-        f"{len(pending)} waiting or running runs in {storage} ({', '.join(pending[:3])}"
+        f"no --algos, --envs or --seeds given, so this would queue {len(new)} run{'s' * (len(new) != 1)} of the "
+        f"default grid beside the {len(pending)} waiting or running run{'s' * (len(pending) != 1)} in {storage} "
+        f"({', '.join(pending[:3])}"
         f"{', ...' if len(pending) > 3 else ''}); nothing was queued: to work on that queue, start workers with "
         f"`sb3-magac benchmark -f {spec.log_folder} --worker` and its --budget and run settings; to queue the "
         f"default grid too, name it: {flags}")
@@ -294,7 +295,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     worked = res["worked"]
     if not args.report:  # --report opens no queue
         head = (f"benchmark worker on {res['storage']}:" if args.worker  # a worker queues nothing
-                else f"benchmark on {res['storage']}: {res['added']} runs queued now,")
+                else f"benchmark on {res['storage']}: {res['added']} run{'s' * (res['added'] != 1)} queued now,")
         print(f"{head} {worked.trained} trained by this worker"
               + (f", {worked.found} found finished" if worked.found else "")
               + (f", {worked.failed} failed (see above; re-running the command queues them again)"
