@@ -11,7 +11,7 @@ import shlex
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch as th
@@ -21,6 +21,9 @@ from .experiment import RandomAgent, TrainSpec, fit_to_env, score, train_run
 from .hyperparams import algo_class, parse_overrides
 from .plotting import plot_monitor
 from .runs import EVAL_SEED, atomic_write, find_run_dir, load_model, model_path
+
+if TYPE_CHECKING:
+    from .benchmark import BenchmarkSpec
 
 # benchmark's default grid (with --transfer: magac alone)
 BENCHMARK_ALGOS = ["magac", "magac-dd", "masac", "maac", "maddpg", "sac"]
@@ -234,14 +237,14 @@ def worker_args(argv: list[str]) -> list[str]:
     return [*out, "--worker"]
 
 
-def _check_implied_grid(spec: Any, queue: tuple[str, Any]) -> None:
+def _check_implied_grid(spec: BenchmarkSpec) -> None:
     """Refuse to add the default grid's runs, implied by a ``benchmark`` with no ``--algos`` / ``--envs`` /
     ``--seeds``, to a queue that has waiting or running runs: working a queue is ``--worker``, and the default
     grid's 54 runs (days of CPU at the paper's budget) would be taken after the queued ones. A queue that holds
     the default grid already (a bare ``benchmark`` run again, to resume it) adds nothing and is not refused."""
-    from .benchmark import pending_and_new
+    from .benchmark import open_queue, pending_and_new
 
-    storage, study = queue
+    storage, study = open_queue(spec)
     pending, new = pending_and_new(study, spec)
     if not (pending and new):
         return
@@ -284,7 +287,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
               + ("\na later benchmark whose grid holds a withdrawn run queues it again" if withdrawn else ""))
         return 0
     if implied and not (args.worker or args.report):
-        _check_implied_grid(spec, open_queue(spec))
+        _check_implied_grid(spec)
     worker_argv = None
     if args.workers > 1:
         worker_argv = [sys.executable, "-m", "sb3_magac", *worker_args(sys.argv[1:])]
