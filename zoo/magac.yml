@@ -145,9 +145,9 @@ formation-3:
     75000: {policy_kwargs: {hidden_dim: 256, net_arch: [256, 256]}}
 
 # the paper's Table 1 at the paper's budget (not tuned here). At that budget (sb3-magac benchmark --algos magac
-#   masac --envs formation-10 --budget paper --checkpoints 25; docs/results.md, sessions 9-11, 60 and 61):
-#   seeds 0-3 -36.18, -36.61, -51.98, -35.43 = -40.05 +- 12.68; MASAC's entry -56.60 +- 5.88 (5 seeds):
-#   +16.55, p = 0.016.
+#   masac --envs formation-10 --budget paper --checkpoints 25; docs/results.md, sessions 9-11 and 60-62):
+#   seeds 0-5 -36.18, -36.61, -51.98, -35.43, -40.18, -35.47 = -39.31 +- 6.77; MASAC's entry -56.60 +- 5.88
+#   (5 seeds): +17.29, p = 0.001.
 formation-10:
   <<: *table1
   n_timesteps: 1250000

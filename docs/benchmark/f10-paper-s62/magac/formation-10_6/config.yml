@@ -1,0 +1,13 @@
+n_timesteps: 1250000
+n_envs: 2
+learning_rate: 0.001
+buffer_size: 1000000
+batch_size: 128
+gamma: 0.99
+tau: 0.005
+ent_coef: 0.02
+learning_starts: 1000
+policy_kwargs:
+  hidden_dim: 128
+  net_arch: [128, 128]
+  n_graph_layers: 3
