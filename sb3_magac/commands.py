@@ -237,6 +237,11 @@ def worker_args(argv: list[str]) -> list[str]:
     return [*out, "--worker"]
 
 
+def _runs(n: int, kind: str = "") -> str:
+    """``"1 run"`` or ``"<n> runs"`` (``kind`` between the count and the noun), for the benchmark's messages."""
+    return f"{n} {kind}run{'s' * (n != 1)}"
+
+
 def _check_implied_grid(spec: BenchmarkSpec) -> None:
     """Refuse to add the default grid's runs, implied by a ``benchmark`` with no ``--algos`` / ``--envs`` /
     ``--seeds``, to a queue that has waiting or running runs: working a queue is ``--worker``, and the default
@@ -250,8 +255,8 @@ def _check_implied_grid(spec: BenchmarkSpec) -> None:
         return
     flags = f"--algos {' '.join(spec.algos)} --envs {' '.join(spec.envs)} --seeds {' '.join(map(str, spec.seeds))}"
     raise CliError(
-        f"no --algos, --envs or --seeds given, so this would queue {len(new)} run{'s' * (len(new) != 1)} of the "
-        f"default grid beside the {len(pending)} waiting or running run{'s' * (len(pending) != 1)} in {storage} "
+        f"no --algos, --envs or --seeds given, so this would queue {_runs(len(new))} of the "
+        f"default grid beside the {_runs(len(pending), 'waiting or running ')} in {storage} "
         f"({', '.join(pending[:3])}"
         f"{', ...' if len(pending) > 3 else ''}); nothing was queued: to work on that queue, start workers with "
         f"`sb3-magac benchmark -f {spec.log_folder} --worker` and its --budget and run settings; to queue the "
@@ -298,7 +303,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     worked = res["worked"]
     if not args.report:  # --report opens no queue
         head = (f"benchmark worker on {res['storage']}:" if args.worker  # a worker queues nothing
-                else f"benchmark on {res['storage']}: {res['added']} run{'s' * (res['added'] != 1)} queued now,")
+                else f"benchmark on {res['storage']}: {_runs(res['added'])} queued now,")
         print(f"{head} {worked.trained} trained by this worker"
               + (f", {worked.found} found finished" if worked.found else "")
               + (f", {worked.failed} failed (see above; re-running the command queues them again)"
@@ -315,7 +320,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
                   "in --algos and --seeds (with --report, nothing is trained) for a table of them all")
         if stale := res.get("other_settings"):
             print("benchmark: the table holds runs trained with other settings than the zoo gives them now ("
-                  + "; ".join(f"{where}: {n} run{'s' * (n > 1)}, {', '.join(keys)}"
+                  + "; ".join(f"{where}: {_runs(n)}, {', '.join(keys)}"
                               for where, (n, keys) in stale.items())
                   + "): their scores stand as they ran; move their folders out of -f (or give another -f) to train "
                   "them with the zoo as it is", file=sys.stderr)
