@@ -25,7 +25,8 @@ from sb3_magac.wrappers import (
     mpe2_module,
     parse_env_id,
 )
-from sb3_magac.wrappers.scenarios import split_cover, split_tag
+from sb3_magac.wrappers.scenarios import split_cover, split_tag, spread_potential
+from sb3_magac.wrappers.scripted import planar_action
 
 EPISODE = 25  # the default max_cycles
 simple_spread = importlib.import_module(f"mpe2.{mpe2_module('simple_spread')}")  # v3 in mpe2 1.1, v4 in 1.2
@@ -570,7 +571,7 @@ def test_tag_overlap_penalty_shapes_the_individual_reward_only() -> None:
             np.testing.assert_allclose(rew_d[e * n:(e + 1) * n] - rew_s[e * n:(e + 1) * n], c * count, atol=1e-5)
             n_overlaps += int(count.sum())
     assert n_overlaps > 0, "no predator overlapped: the penalty was never tested"
-    for key in ("overlap_penalty", "pincer_bonus"):
+    for key in ("overlap_penalty", "pincer_bonus", "spread_shaping"):
         for bad in (-1.0, "high", True):
             with pytest.raises(ValueError, match=rf"{key} must be a number >= 0"):
                 make_vec_env("tag-3v1", **{key: bad})
@@ -631,6 +632,57 @@ def test_tag_pincer_bonus_counts_predators_on_the_opposite_side(offsets, bonus) 
     np.testing.assert_allclose([shaped.individual[a] - plain.individual[a] for a in names], b * np.array(bonus))
     for field in ("team", "score", "reward"):
         assert getattr(shaped, field) == getattr(plain, field)
+
+
+@pytest.mark.parametrize(("offsets", "phi"), [
+    ([(0.25, 0.0), (-0.25, 0.0), (2.0, 2.0)], [0.5, 0.5, 0.0]),     # halfway in, opposite sides; one far off
+    ([(0.25, 0.0), (0.25, 1e-9), (2.0, 2.0)], [0.25, 0.25, 0.0]),   # halfway in, on the same side
+    ([(0.25, 0.0), (0.0, 0.25), (2.0, 2.0)], [0.375, 0.375, 0.0]),  # at 90 degrees: half a crowd
+    ([(0.1, 0.0), (-0.25, 0.0), (0.0, -0.4)], [0.72, 0.45, 0.12]),  # each crowded by its 90-degree neighbours
+])
+def test_tag_spread_potential_is_closeness_less_the_crowd_on_the_same_side(offsets, phi) -> None:
+    """``spread_potential``: ``Phi_i = w_i (1 - max_j w_j (1 + cos theta_ij) / 2)``, ``w = 1 - d / 0.5``
+    clipped at 0 (predators placed by hand around the prey)."""
+    env = make_parallel_env("tag-3v1")
+    env.reset(seed=0)
+    world = env.unwrapped.world
+    prey, hunters = [a for a in world.agents if not a.adversary], [a for a in world.agents if a.adversary]
+    prey[0].state.p_pos = np.array([0.3, -0.2])
+    for h, off in zip(hunters, offsets, strict=True):
+        h.state.p_pos = prey[0].state.p_pos + np.array(off)
+    got = spread_potential(env, weight=2.0)
+    np.testing.assert_allclose([got[h.name] for h in hunters], 2.0 * np.array(phi), atol=1e-6)
+
+
+def test_tag_spread_shaping_pays_the_change_of_the_potential() -> None:
+    """``spread_shaping=c``: each step, a predator's individual reward gains ``c (Phi(s') - Phi(s))`` over
+    the unshaped env's (``Phi`` read before and after the step, from the reset on), and nothing else
+    changes: team reward, score, mpe2's reward, observations (predators driven at the prey)."""
+    c = 3.0
+    default, shaped = make_parallel_env("tag-3v1", reward="individual"), \
+        make_parallel_env("tag-3v1", reward="individual", spread_shaping=c)
+    paid = []
+    for seed in range(3):
+        obs_d, _ = default.reset(seed=seed)
+        obs_s, _ = shaped.reset(seed=seed)
+        world = shaped.unwrapped.world
+        prey = next(a for a in world.agents if not a.adversary)
+        before = spread_potential(shaped, weight=c)
+        for _ in range(EPISODE):
+            act = {a.name: planar_action(3.0 * (prey.state.p_pos - a.state.p_pos)).clip(0, 1)
+                   for a in world.agents if a.adversary}
+            obs_d, rew_d, _, _, infos_d = default.step(act)
+            obs_s, rew_s, _, _, infos_s = shaped.step(act)
+            after = spread_potential(shaped, weight=c)
+            for a in act:
+                np.testing.assert_array_equal(obs_d[a], obs_s[a])
+                np.testing.assert_allclose(rew_s[a] - rew_d[a], after[a] - before[a], atol=1e-9)
+                assert infos_s[a]["individual_reward"] == rew_s[a]
+                for key in ("team_reward", "score", "env_reward"):
+                    assert infos_s[a][key] == infos_d[a][key]
+                paid.append(abs(after[a] - before[a]))
+            before = after
+    assert max(paid) > 0.1, "the predators never came near the prey: the shaping was never tested"
 
 
 @pytest.mark.parametrize("agents", [

@@ -8,9 +8,11 @@
 
 (tag's ``overlap_penalty=c`` subtracts ``c`` from a predator's individual reward for each other predator
 it overlaps, ``pincer_bonus=b`` adds ``b`` for each other predator touching the same prey from the
-opposite side; cover's ``difference_reward=w`` adds w times each agent's difference reward D_i to its
-individual reward: shaping terms for the learners, never part of the score; on any id ``agent_id=True``
-appends a one-hot of each learning agent's index to its observation, ``with_agent_ids``.)
+opposite side, ``spread_shaping=c`` adds the potential-based term ``Phi_i(s') - Phi_i(s)`` of
+``spread_potential`` (a predator near the prey with no other near predator on its side); cover's
+``difference_reward=w`` adds w times each agent's difference reward D_i to its individual reward:
+shaping terms for the learners, never part of the score; on any id ``agent_id=True`` appends a one-hot
+of each learning agent's index to its observation, ``with_agent_ids``.)
 
 (DESIGN.md, "The scenarios and the score".) Each family resolves to the newest version mpe2 installs
 (``simple_spread_v3`` / ``simple_formation_v1`` / ``simple_tag_v3`` in mpe2 1.1, ``_v4`` / ``_v2`` /
@@ -142,6 +144,39 @@ def pincer_count(scenario: Any, hunter: Any, prey: Any, others: list[Any]) -> in
                for h in others)
 
 
+SPREAD_RADIUS = 0.5  # spread_potential: a predator counts from this distance to the prey in (contact: 0.125)
+
+
+def spread_potential(env: ParallelEnv, weight: float) -> dict[str, float]:
+    """A tag predator's potential for ``spread_shaping``: ``Phi_i = weight * w_i * (1 - max_j w_j (1 + cos
+    theta_ij) / 2)``, where ``w_k = max(0, 1 - d_k / SPREAD_RADIUS)`` is predator k's closeness to the prey
+    nearest predator i (``d_k`` its distance to it) and ``theta_ij`` the angle between i's and j's offsets
+    from that prey. High when i is near the prey and no other near predator is on its side, as scripted
+    ``surround`` predators are (benchmarks/tag_scripted.py); in ``[0, weight]``. Paid as ``Phi_i(s') -
+    Phi_i(s)`` (Ng et al. 1999's shaping with gamma 1: over an episode it sums to ``Phi(s_T) - Phi(s_0)``),
+    so it pays for moving to a free side, not for staying there."""
+    world = env.unwrapped.world
+    hunters = [a for a in world.agents if a.adversary]
+    prey = np.array([a.state.p_pos for a in world.agents if not a.adversary])  # (Q, 2)
+    if len(hunters) == 0 or len(prey) == 0:
+        return {}
+    pos = np.array([h.state.p_pos for h in hunters])  # (P, 2)
+    offsets = pos[:, None, :] - prey[None, :, :]  # (P, Q, 2)
+    dist = np.linalg.norm(offsets, axis=-1)  # (P, Q)
+    close = np.clip(1.0 - dist / SPREAD_RADIUS, 0.0, None)  # (P, Q)
+    unit = offsets / np.maximum(dist, 1e-8)[..., None]
+    phi = {}
+    for i, hunter in enumerate(hunters):
+        q = int(dist[i].argmin())
+        same_side = (1.0 + unit[:, q] @ unit[i, q]) / 2.0  # (P,): 1 on i's side of the prey, 0 opposite
+        crowd = np.delete(close[:, q] * same_side, i)
+        phi[hunter.name] = weight * float(close[i, q]) * (1.0 - float(crowd.max(initial=0.0)))
+    return phi
+
+
+Potential = Callable[[ParallelEnv], dict[str, float]]
+
+
 class RewardSplit(BaseParallelWrapper):
     """Adds ``team_reward``, ``individual_reward``, ``score`` and ``env_reward`` (mpe2's own reward) to
     each agent's info. The reward it returns is the agent's learning reward: by default its per-step
@@ -154,20 +189,34 @@ class RewardSplit(BaseParallelWrapper):
         a single-critic learner (SAC, MAAC, MASAC, MADDPG) can be given the same signal, or
         ``"score+individual"``, the two summed (the score plus a shaping term such as cover's
         ``difference_reward``; on cover without one it counts the agent's collisions twice).
+    :param potential: ``Phi(env) -> {agent: value}`` read at each reset and after each step; each agent's
+        individual reward gains ``Phi(s') - Phi(s)`` (potential-based shaping, tag's ``spread_shaping``).
     """
 
     def __init__(self, env: ParallelEnv, split: SplitFn, agent_obs_dims: dict[str, int],
-                 reward: str = "score") -> None:
+                 reward: str = "score", potential: Potential | None = None) -> None:
         super().__init__(env)
         if reward not in LEARNING_REWARDS:
             raise ValueError(f"unknown reward {reward!r}; use one of {LEARNING_REWARDS}")
-        self.split, self.reward = split, reward
+        self.split, self.reward, self.potential = split, reward, potential
         self._field = "reward" if reward in ("score", "score+individual") else reward  # returned (+ individual)
         self.agent_obs_dims = dict(agent_obs_dims)
+        self._phi: dict[str, float] = {}
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        obs, infos = self.env.reset(seed=seed, options=options)
+        if self.potential is not None:
+            self._phi = self.potential(self.env)
+        return obs, infos
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         obs, rewards, terms, truncs, infos = self.env.step(actions)
         split = self.split(self.env, list(rewards), rewards)
+        if self.potential is not None:
+            phi, before = self.potential(self.env), self._phi
+            split = split._replace(individual={a: r + phi.get(a, 0.0) - before.get(a, 0.0)
+                                               for a, r in split.individual.items()})
+            self._phi = phi
         for a in rewards:
             infos[a] = {**infos.get(a, {}), "team_reward": split.team[a], "individual_reward": split.individual[a],
                         "score": split.score[a], "env_reward": float(rewards[a])}
@@ -193,13 +242,16 @@ WRAPPER_KWARGS = {"prey": "tag only: 'random' (default), 'flee' or 'learn'",
                                      "predator it overlaps (default 0; the score is unchanged)",
                   "pincer_bonus": "tag only: added to a predator's individual reward for each other predator "
                                   "touching the same prey from the opposite side (default 0; the score is unchanged)",
+                  "spread_shaping": "tag only: c adds c times the change of a predator's spread potential (near "
+                                    "the prey, with no other near predator on its side; spread_potential) to its "
+                                    "individual reward (default 0; the score is unchanged)",
                   "difference_reward": "cover only: w adds w times each agent's difference reward (its own "
                                        "share of the team reward) to its individual reward (default 0; the score "
                                        "is unchanged)",
                   "agent_id": "True appends a one-hot of the agent's index (among the learning agents) to its "
                               "observation, so agents that share parameters can take different roles (default "
                               "False; the observation then grows with N, so no transfer across N)"}
-TAG_SHAPING = ("overlap_penalty", "pincer_bonus")  # split_tag's shaping terms: numbers >= 0
+TAG_SHAPING = ("overlap_penalty", "pincer_bonus", "spread_shaping")  # tag's shaping terms: numbers >= 0
 SHAPING = {split_tag: TAG_SHAPING, split_cover: ("difference_reward",)}  # a split's shaping kwargs
 FAMILIES = ("cover-N", "formation-N", "tag-PvQ", "<any mpe2 module or family, e.g. simple_line>")
 
@@ -317,6 +369,8 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
     for key, value in shaping.items():
         if not isinstance(value, int | float) or isinstance(value, bool) or value < 0:
             raise ValueError(f"{key} must be a number >= 0, got {value!r}")
+    spread = float(shaping.pop("spread_shaping", 0.0))  # paid by RewardSplit, not the split
+    potential = functools.partial(spread_potential, weight=spread) if spread else None
     if any(shaping.values()):
         split = functools.partial(spec.split, **{k: float(v) for k, v in shaping.items()})
     try:
@@ -338,7 +392,7 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
         env = ss.pad_observations_v0(env)
     if len({env.action_space(a).shape for a in env.possible_agents}) > 1:
         env = ss.pad_action_space_v0(env)
-    return RewardSplit(env, split, dims, reward=reward)
+    return RewardSplit(env, split, dims, reward=reward, potential=potential)
 
 
 def make_vec_env(env_id: str, n_envs: int = 1, seed: int | None = None, n_procs: int = 0,
