@@ -608,6 +608,32 @@ def test_agent_id_appends_each_agents_one_hot(env_id, kwargs) -> None:
     tagged.close()
 
 
+@pytest.mark.parametrize("env_id", ["tag-3v1", "cover-3"])
+def test_planar_actions_are_the_same_forces_in_two_dimensions(env_id) -> None:
+    """``planar_actions=True``: each learning agent's action is the force ``(fx, fy)`` in ``[-1, 1]^2``; the env
+    then steps as the default one driven by ``planar_action(clip(u))`` (mpe2's ``[no_action, left, right,
+    down, up]``): the same observations and rewards, over an episode's end."""
+    n_envs = 2
+    default = make_vec_env(env_id, n_envs=n_envs, seed=4)
+    planar = make_vec_env(env_id, n_envs=n_envs, seed=4, planar_actions=True)
+    assert planar.action_space == spaces.Box(-1.0, 1.0, (2,), np.float32)
+    np.testing.assert_array_equal(default.reset(), planar.reset())
+    rng = np.random.default_rng(2)
+    for _ in range(EPISODE + 3):
+        forces = rng.uniform(-1.3, 1.3, (n_envs * default.num_agents, 2)).astype(np.float32)  # clipped to the box
+        obs_d, rew_d, done_d, _ = default.step(np.stack([planar_action(np.clip(f, -1, 1)) for f in forces]))
+        obs_p, rew_p, done_p, _ = planar.step(forces)
+        np.testing.assert_array_equal(obs_d, obs_p)
+        np.testing.assert_array_equal(rew_d, rew_p)
+        np.testing.assert_array_equal(done_d, done_p)
+    with pytest.raises(ValueError, match="planar_actions needs mpe2's continuous 5-D actions.*continuous_actions=True"):
+        make_vec_env(env_id, planar_actions=True, continuous_actions=False)
+    with pytest.raises(ValueError, match="planar_actions must be true or false, got 'yes'"):
+        make_vec_env(env_id, planar_actions="yes")
+    default.close()
+    planar.close()
+
+
 @pytest.mark.parametrize(("offsets", "bonus"), [
     ([(0.1, 0.0), (-0.1, 0.02), (1.0, 1.0)], [1, 1, 0]),   # a pincer: both touching, opposite sides
     ([(0.1, 0.0), (0.02, 0.1), (1.0, 1.0)], [0, 0, 0]),    # both touching, at 90 degrees or less

@@ -12,7 +12,8 @@ opposite side, ``spread_shaping=c`` adds the potential-based term ``Phi_i(s') - 
 ``spread_potential`` (a predator near the prey with no other near predator on its side); cover's
 ``difference_reward=w`` adds w times each agent's difference reward D_i to its individual reward:
 shaping terms for the learners, never part of the score; on any id ``agent_id=True`` appends a one-hot
-of each learning agent's index to its observation, ``with_agent_ids``.)
+of each learning agent's index to its observation, ``with_agent_ids``, and ``planar_actions=True`` makes
+each learning agent's action the 2-D force itself, ``PlanarActions``.)
 
 (DESIGN.md, "The scenarios and the score".) Each family resolves to the newest version mpe2 installs
 (``simple_spread_v3`` / ``simple_formation_v1`` / ``simple_tag_v3`` in mpe2 1.1, ``_v4`` / ``_v2`` /
@@ -37,10 +38,11 @@ from typing import Any, NamedTuple
 
 import numpy as np
 import supersuit as ss
+from gymnasium import spaces
 from pettingzoo.utils.env import ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
-from .scripted import PREY_POLICIES, ScriptedAgents
+from .scripted import PREY_POLICIES, ScriptedAgents, planar_action
 from .vec_env import MultiAgentVecEnv
 
 
@@ -250,7 +252,9 @@ WRAPPER_KWARGS = {"prey": "tag only: 'random' (default), 'flee' or 'learn'",
                                        "is unchanged)",
                   "agent_id": "True appends a one-hot of the agent's index (among the learning agents) to its "
                               "observation, so agents that share parameters can take different roles (default "
-                              "False; the observation then grows with N, so no transfer across N)"}
+                              "False; the observation then grows with N, so no transfer across N)",
+                  "planar_actions": "True makes each learning agent's action the 2-D force in [-1, 1]^2 in place of "
+                                    "mpe2's [no_action, left, right, down, up] (default False)"}
 TAG_SHAPING = ("overlap_penalty", "pincer_bonus", "spread_shaping")  # tag's shaping terms: numbers >= 0
 SHAPING = {split_tag: TAG_SHAPING, split_cover: ("difference_reward",)}  # a split's shaping kwargs
 FAMILIES = ("cover-N", "formation-N", "tag-PvQ", "<any mpe2 module or family, e.g. simple_line>")
@@ -319,9 +323,10 @@ def valid_kwargs(env_id: str) -> list[str]:
 
 
 def _wrapper_kwargs(spec: ScenarioSpec) -> list[str]:
-    """The keys of ``WRAPPER_KWARGS`` that ``spec`` takes: ``reward`` and ``agent_id`` on every id, its split's
-    shaping terms, ``prey`` on tag."""
-    return ["reward", "agent_id", *SHAPING.get(spec.split, ()), *(["prey"] if spec.split is split_tag else [])]
+    """The keys of ``WRAPPER_KWARGS`` that ``spec`` takes: ``reward``, ``agent_id`` and ``planar_actions`` on every
+    id, its split's shaping terms, ``prey`` on tag."""
+    tag = ["prey"] if spec.split is split_tag else []
+    return ["reward", "agent_id", "planar_actions", *SHAPING.get(spec.split, ()), *tag]
 
 
 def unknown_kwargs_error(env_id: str, unknown: list[str]) -> ValueError:
@@ -353,6 +358,31 @@ def with_agent_ids(env: ParallelEnv) -> ParallelEnv:
     return ss.observation_lambda_v0(env, observe, space)
 
 
+class PlanarActions(BaseParallelWrapper):
+    """Each learning agent acts with the 2-D force ``(fx, fy)`` in ``[-1, 1]^2`` in place of mpe2's
+    ``[no_action, left, right, down, up]`` in ``[0, 1]^5`` (``planar_action`` maps one to the other; mpe2
+    moves by right - left and up - down, so the two are the same forces). In the 5-D form a zero force is
+    any point of the diagonal ``left = right`` and a full force needs two components at opposite ends of
+    the box; here it is the centre and one end."""
+
+    SPACE = spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+    def __init__(self, env: ParallelEnv) -> None:
+        super().__init__(env)
+        for agent in env.possible_agents:
+            space = env.action_space(agent)
+            if not (isinstance(space, spaces.Box) and space.shape == (5,)):
+                raise ValueError(f"planar_actions needs mpe2's continuous 5-D actions, but {agent!r} has {space}; "
+                                 "drop planar_actions or keep continuous_actions=True")
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self.SPACE
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        return self.env.step({a: planar_action(np.clip(np.asarray(u, dtype=np.float32).reshape(2), -1.0, 1.0))
+                              for a, u in actions.items()})
+
+
 def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
     """One wrapped ParallelEnv for ``env_id``: scripted prey removed, observations padded to one size
     where classes differ (supersuit), reward split attached. ``parallel_api_test`` passes on it."""
@@ -362,9 +392,10 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
         raise unknown_kwargs_error(env_id, unknown)
     kwargs = {"continuous_actions": True, "max_cycles": 25, **spec.fixed, **env_kwargs}
     prey, reward = kwargs.pop("prey", "random"), kwargs.pop("reward", "score")
-    agent_id = kwargs.pop("agent_id", False)
-    if not isinstance(agent_id, bool):
-        raise ValueError(f"agent_id must be true or false, got {agent_id!r}")
+    agent_id, planar = kwargs.pop("agent_id", False), kwargs.pop("planar_actions", False)
+    for key, flag in (("agent_id", agent_id), ("planar_actions", planar)):
+        if not isinstance(flag, bool):
+            raise ValueError(f"{key} must be true or false, got {flag!r}")
     split, shaping = spec.split, {k: kwargs.pop(k) for k in SHAPING.get(spec.split, ()) if k in kwargs}
     for key, value in shaping.items():
         if not isinstance(value, int | float) or isinstance(value, bool) or value < 0:
@@ -387,6 +418,8 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
         env = ScriptedAgents(env, {a: PREY_POLICIES[prey](env.action_space(a)) for a in preys})
     if agent_id:  # before the padding: the one-hot is part of each class's own observation
         env = with_agent_ids(env)
+    if planar:
+        env = PlanarActions(env)
     dims = {a: int(np.prod(env.observation_space(a).shape)) for a in env.possible_agents}
     if len(set(dims.values())) > 1:  # classes see different amounts: supersuit pads with zeros at the end
         env = ss.pad_observations_v0(env)
