@@ -18,13 +18,22 @@ import pytest
 import yaml
 
 from sb3_magac.hyperparams import ALGOS, hyperparams_for, load_zoo, merge, unread_reward_kwargs, zoo_algos
-from sb3_magac.provenance import checkout_commit, checkout_diff, installed_commit
+from sb3_magac.provenance import (
+    checkout_commit,
+    checkout_diff,
+    installed_commit,
+    running_dirs,
+    source_commit,
+    split_checkouts,
+    split_commit,
+)
 
 SCRIPT = Path(sys.executable).with_name("sb3-magac")
 # headless, as CI is, on any machine: no window opens, and --render says it needs a display
 ENV = {**{k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")},
        "SDL_VIDEODRIVER": "dummy", "PYTHONUNBUFFERED": "1"}
 # a few thousand agent-steps with a small net: seconds, not minutes
+DIRS = ("sb3_magac", "wrappers", "zoo")  # the package's folders in a checkout (setup.cfg's package_dir)
 FAST = ["-params", "learning_starts:300", "policy_kwargs:{hidden_dim: 32, net_arch: [32, 32]}"]
 
 
@@ -67,12 +76,16 @@ def test_train_writes_rl_zoo_layout(trained: Path) -> None:
     assert yaml.safe_load((run / "args.yml").read_text())["seed"] == 3
 
 
+def _git(cwd: Path, *args: str) -> str:
+    return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=cwd, check=True,
+                          capture_output=True, text=True).stdout.strip()
+
+
 def test_results_name_the_commit_of_a_checkout_or_of_the_install(tmp_path: Path) -> None:
     """results.json's ``commit``: a checkout's HEAD (``+dirty`` with changes); for a non-editable install,
     pip's PEP 610 record; never the HEAD of an unrelated checkout that a venv happens to lie in."""
     def git(*args: str) -> str:
-        return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
-                              capture_output=True, text=True).stdout.strip()
+        return _git(tmp_path, *args)
 
     for pkg in ("sb3_magac", "venv/site-packages/sb3_magac"):
         (tmp_path / pkg).mkdir(parents=True)
@@ -104,6 +117,47 @@ def test_results_name_the_commit_of_a_checkout_or_of_the_install(tmp_path: Path)
     assert installed_commit({"url": "https://example.org/sb3_magac-0.1.0.whl", "archive_info": {}}) is None
     assert installed_commit({"url": (tmp_path / "gone").as_uri(), "dir_info": {}}) is None
     assert installed_commit(None) is None
+
+
+def test_code_from_two_checkouts_is_recorded_as_both(tmp_path: Path) -> None:
+    """A ``PYTHONPATH`` entry holding another checkout's ``sb3_magac`` replaces that folder only: an editable
+    install still maps ``sb3_magac.wrappers`` and ``sb3_magac.zoo`` to its own checkout. The record names
+    both commits, each with its own ``+dirty``, never the first checkout's alone (session 63 ran that way)."""
+    heads = {}
+    for name in ("a", "b"):
+        for d in DIRS:
+            (tmp_path / name / d).mkdir(parents=True)
+            (tmp_path / name / d / "__init__.py").write_text(f"# {name}\n")
+        _git(tmp_path / name, "init", "-q")
+        _git(tmp_path / name, "add", ".")
+        _git(tmp_path / name, "commit", "-qm", name)
+        heads[name] = _git(tmp_path / name, "rev-parse", "--short", "HEAD")
+    a, b, site = tmp_path / "a", tmp_path / "b", tmp_path / "site-packages"
+    assert split_checkouts({d: a / d for d in DIRS}) == {a: list(DIRS)}
+    installed = {"sb3_magac": site / "sb3_magac", "wrappers": site / "sb3_magac" / "wrappers",
+                 "zoo": site / "sb3_magac" / "zoo"}
+    assert split_checkouts(installed) == {site: list(DIRS)}
+    roots = split_checkouts({"sb3_magac": a / "sb3_magac", "wrappers": b / "wrappers", "zoo": b / "zoo"})
+    assert roots == {a: ["sb3_magac"], b: ["wrappers", "zoo"]}
+    assert split_commit(roots) == f"{heads['a']} + wrappers, zoo {heads['b']} (from {b})"
+    (a / "wrappers" / "__init__.py").write_text("x = 1\n")  # a's own wrappers do not run: still clean
+    assert split_commit(roots) == f"{heads['a']} + wrappers, zoo {heads['b']} (from {b})"
+    (b / "wrappers" / "__init__.py").write_text("x = 1\n")
+    assert split_commit(roots) == f"{heads['a']} + wrappers, zoo {heads['b']}+dirty (from {b})"
+    # this process: one checkout or one install, so its record is one commit
+    assert len(split_checkouts(running_dirs())) == 1 and " + " not in (source_commit() or "")
+    here = running_dirs()
+    if here["wrappers"] != here["sb3_magac"].parent / "wrappers":
+        return  # not an editable checkout: nothing maps the folders apart
+    shutil.copytree(here["sb3_magac"], tmp_path / "c" / "sb3_magac", ignore=shutil.ignore_patterns("__pycache__"))
+    _git(tmp_path / "c", "init", "-q")
+    _git(tmp_path / "c", "add", ".")
+    _git(tmp_path / "c", "commit", "-qm", "c")
+    code = "from sb3_magac.provenance import source_commit; print(source_commit())"
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                         env={**ENV, "PYTHONPATH": str(tmp_path / "c")}, check=True).stdout.strip()
+    head_c = _git(tmp_path / "c", "rev-parse", "--short", "HEAD")
+    assert out.startswith(f"{head_c} + wrappers, zoo ") and out.endswith(f"(from {here['wrappers'].parent})"), out
 
 
 def test_config_is_the_zoo_entry_plus_overrides(trained: Path) -> None:
