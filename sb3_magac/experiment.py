@@ -247,7 +247,7 @@ def train_run(spec: TrainSpec, on_eval: Callable[[int, float], bool] | None = No
     if spec.args is not None:
         _write_yaml(run_dir / "args.yml", spec.args)
     (run_dir / "command.txt").write_text(shlex.join(spec.argv if spec.argv is not None else sys.argv) + "\n")
-    if diff is not None and (commit or "").endswith("+dirty"):  # the uncommitted code this run trains with
+    if diff is not None and "+dirty" in (commit or ""):  # the uncommitted code this run trains with
         atomic_write(run_dir / "source.diff", lambda p: p.write_text(diff))
     callbacks: list[BaseCallback] = [ScoreLogCallback(run_dir / "monitor.csv")]
     eval_env = None

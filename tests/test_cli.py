@@ -153,11 +153,15 @@ def test_code_from_two_checkouts_is_recorded_as_both(tmp_path: Path) -> None:
     _git(tmp_path / "c", "init", "-q")
     _git(tmp_path / "c", "add", ".")
     _git(tmp_path / "c", "commit", "-qm", "c")
-    code = "from sb3_magac.provenance import source_commit; print(source_commit())"
+    (tmp_path / "c" / "sb3_magac" / "local.py").write_text("z = 3\n")  # c's uncommitted code, in the patch
+    code = "from sb3_magac.provenance import source_commit, source_diff; print(source_commit()); print(source_diff())"
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120,
-                         env={**ENV, "PYTHONPATH": str(tmp_path / "c")}, check=True).stdout.strip()
+                         env={**ENV, "PYTHONPATH": str(tmp_path / "c")}, check=True).stdout
+    commit, patch = out.split("\n", 1)
     head_c = _git(tmp_path / "c", "rev-parse", "--short", "HEAD")
-    assert out.startswith(f"{head_c} + wrappers, zoo ") and out.endswith(f"(from {here['wrappers'].parent})"), out
+    assert commit.startswith(f"{head_c}+dirty + wrappers, zoo "), commit
+    assert commit.endswith(f"(from {here['wrappers'].parent})"), commit
+    assert patch.startswith(f"# {tmp_path / 'c'}: sb3_magac\n") and "+z = 3" in patch, patch
 
 
 def test_config_is_the_zoo_entry_plus_overrides(trained: Path) -> None:
