@@ -94,6 +94,10 @@ formation-10:
 #   budget: 249.21, 249.66 (seeds 0-1; the entry's seeds 5-9 on the same box 254.19 +- 6.60), pincer steps
 #   0.37, 0.34: not adopted. The entry's seeds 5-9 at the paper's budget: 256.83, 254.76, 252.60, 260.52,
 #   246.24; 10 seeds 255.93 +- 3.65 vs SAC 257.77 +- 5.02 (-1.83, p = 0.51: a tie; docs/results.md).
+# Sessions 63-64, at a fifth of the budget (seeds 0-2; this entry on today's code 244.59 +- 13.54, SAC's
+#   209.70 +- 27.66): env_kwargs + spread_shaping 20 / 50: 236.27 +- 15.20 / 214.38 +- 34.99, no more pincers;
+#   + planar_actions true (the 2-D force as the action): 256.63 +- 4.97 (+12.04, inside this entry's CI), SAC
+#   with it 244.08 +- 9.60 (+34.38): it lifts SAC more, so neither is adopted (docs/results.md, session 63).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061

@@ -66,6 +66,10 @@ formation-10:
 #   Seeds 3-4 (session 30): 268.56, 259.14; 5 seeds 257.04 +- 9.03, MAGAC-DD 257.68 +- 5.91 (p = 0.88).
 #   Seeds 5-9 (session 53): 268.80, 261.45, 249.45, 259.65, 253.11; 10 seeds 257.77 +- 5.02, MAGAC-DD 255.93 +- 3.65
 #   (p = 0.51).
+# Sessions 63-64, at a fifth of the budget (seeds 0-2): this entry on today's code 209.70 +- 27.66; with
+#   env_kwargs + planar_actions true (the 2-D force as the action) 244.08 +- 9.60 (+34.38, larger than both
+#   CIs), MAGAC-DD given it 256.63 +- 4.97; + spread_shaping 20: 219.42 +- 40.48. The zoo gives both the
+#   same actions; neither term is adopted (docs/results.md, session 63).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
