@@ -63,7 +63,12 @@ class RandomAgent:
 
 def fit_to_env(model: Any, env: Any) -> None:
     """Let ``model`` act on ``env``: a multi-agent model takes the env's agent layout (another N works when
-    the observation sizes match: transfer); any model gets a clear error for a size mismatch."""
+    the observation sizes match: transfer); any model gets a clear error for a size or action-form mismatch."""
+    acts = getattr(model, "action_space", None)
+    if acts is not None and acts.shape != env.action_space.shape:
+        raise ValueError(f"the model acts with actions of shape {acts.shape}, {getattr(env, 'env_id', 'the env')} "
+                         f"takes {env.action_space.shape}; run it with the training run's env kwargs "
+                         "(planar_actions: true gives the 2-D force, mpe2's own form is 5-D)")
     if isinstance(model, MultiAgentOffPolicyAlgorithm):
         layout = AgentLayout.of(env)
         model._check_layout(layout)

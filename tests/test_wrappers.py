@@ -634,6 +634,24 @@ def test_planar_actions_are_the_same_forces_in_two_dimensions(env_id) -> None:
     planar.close()
 
 
+def test_a_model_of_one_action_form_is_refused_on_the_other() -> None:
+    """A model trained with ``planar_actions`` run on mpe2's 5-D actions, or the reverse, is refused before
+    any step with the fix named (``evaluate`` / ``enjoy`` / transfer go through ``fit_to_env``), SB3's SAC
+    and MAGAC alike; on its own action form it runs."""
+    from sb3_magac import MAGAC
+    from sb3_magac.experiment import fit_to_env
+
+    default, planar = make_vec_env("cover-3"), make_vec_env("cover-3", planar_actions=True)
+    for model, own, other in ((SAC("MlpPolicy", planar, buffer_size=100), planar, default),
+                              (MAGAC("GraphPolicy", default, buffer_size=100), default, planar)):
+        want = rf"actions of shape \({own.action_space.shape[0]},\), cover-3 takes \({other.action_space.shape[0]},\)"
+        with pytest.raises(ValueError, match=want + r".*planar_actions: true"):
+            fit_to_env(model, other)
+        fit_to_env(model, own)
+    default.close()
+    planar.close()
+
+
 @pytest.mark.parametrize(("offsets", "bonus"), [
     ([(0.1, 0.0), (-0.1, 0.02), (1.0, 1.0)], [1, 1, 0]),   # a pincer: both touching, opposite sides
     ([(0.1, 0.0), (0.02, 0.1), (1.0, 1.0)], [0, 0, 0]),    # both touching, at 90 degrees or less

@@ -396,7 +396,8 @@ def load_checked(load: Callable[..., T], algo: str, path: str | os.PathLike[str]
             raise
         raise ValueError(f"{err}: the env given to load() is not the one the model was trained on; make it with "
                          "the training env's kwargs (e.g. num_agent_neighbors / num_landmark_neighbors, which fix "
-                         "the observation size for another N), or load without env") from None
+                         "the observation size for another N, and planar_actions, which sets the action form), or "
+                         "load without env") from None
 
 
 _FIX = "load another file or train again"
