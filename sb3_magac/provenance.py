@@ -129,6 +129,12 @@ def split_commit(roots: dict[Path, list[str]]) -> str:
 
 
 @functools.lru_cache(maxsize=1)
+def _running_checkouts() -> dict[Path, list[str]]:
+    """:func:`split_checkouts` of this process's :func:`running_dirs`, read once for the commit and the diff."""
+    return split_checkouts(running_dirs())
+
+
+@functools.lru_cache(maxsize=1)
 def source_commit() -> str | None:
     """The commit of the code this process runs, recorded in results.json: the checkout's when the package is
     one (an editable install; ``+dirty`` with uncommitted changes; :func:`split_commit` when its folders come
@@ -137,7 +143,7 @@ def source_commit() -> str | None:
     whatever is committed while it trains."""
     from importlib import metadata
 
-    roots = split_checkouts(running_dirs())
+    roots = _running_checkouts()
     if len(roots) > 1:
         return split_commit(roots)
     commit = checkout_commit(Path(__file__).resolve().parents[1])
@@ -155,7 +161,7 @@ def source_diff() -> str | None:
     """The uncommitted changes behind a ``+dirty`` :func:`source_commit` (:func:`checkout_diff` of each
     checkout this package runs from, the patches one after the other), read once per process with it; a run
     writes them to ``source.diff``."""
-    roots = split_checkouts(running_dirs())
+    roots = _running_checkouts()
     patches = [(root, dirs, checkout_diff(root, dirs)) for root, dirs in roots.items()]
     if len(roots) == 1:
         return patches[0][2]

@@ -81,6 +81,13 @@ def _git(cwd: Path, *args: str) -> str:
                           capture_output=True, text=True).stdout.strip()
 
 
+def _commit_all(root: Path, message: str) -> str:
+    """A new repository at ``root`` with everything under it committed; its short HEAD."""
+    for args in (("init", "-q"), ("add", "."), ("commit", "-qm", message)):
+        _git(root, *args)
+    return _git(root, "rev-parse", "--short", "HEAD")
+
+
 def test_results_name_the_commit_of_a_checkout_or_of_the_install(tmp_path: Path) -> None:
     """results.json's ``commit``: a checkout's HEAD (``+dirty`` with changes); for a non-editable install,
     pip's PEP 610 record; never the HEAD of an unrelated checkout that a venv happens to lie in."""
@@ -128,10 +135,7 @@ def test_code_from_two_checkouts_is_recorded_as_both(tmp_path: Path) -> None:
         for d in DIRS:
             (tmp_path / name / d).mkdir(parents=True)
             (tmp_path / name / d / "__init__.py").write_text(f"# {name}\n")
-        _git(tmp_path / name, "init", "-q")
-        _git(tmp_path / name, "add", ".")
-        _git(tmp_path / name, "commit", "-qm", name)
-        heads[name] = _git(tmp_path / name, "rev-parse", "--short", "HEAD")
+        heads[name] = _commit_all(tmp_path / name, name)
     a, b, site = tmp_path / "a", tmp_path / "b", tmp_path / "site-packages"
     assert split_checkouts({d: a / d for d in DIRS}) == {a: list(DIRS)}
     installed = {"sb3_magac": site / "sb3_magac", "wrappers": site / "sb3_magac" / "wrappers",
@@ -150,15 +154,12 @@ def test_code_from_two_checkouts_is_recorded_as_both(tmp_path: Path) -> None:
     if here["wrappers"] != here["sb3_magac"].parent / "wrappers":
         return  # not an editable checkout: nothing maps the folders apart
     shutil.copytree(here["sb3_magac"], tmp_path / "c" / "sb3_magac", ignore=shutil.ignore_patterns("__pycache__"))
-    _git(tmp_path / "c", "init", "-q")
-    _git(tmp_path / "c", "add", ".")
-    _git(tmp_path / "c", "commit", "-qm", "c")
+    head_c = _commit_all(tmp_path / "c", "c")
     (tmp_path / "c" / "sb3_magac" / "local.py").write_text("z = 3\n")  # c's uncommitted code, in the patch
     code = "from sb3_magac.provenance import source_commit, source_diff; print(source_commit()); print(source_diff())"
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120,
                          env={**ENV, "PYTHONPATH": str(tmp_path / "c")}, check=True).stdout
     commit, patch = out.split("\n", 1)
-    head_c = _git(tmp_path / "c", "rev-parse", "--short", "HEAD")
     assert commit.startswith(f"{head_c}+dirty + wrappers, zoo "), commit
     assert commit.endswith(f"(from {here['wrappers'].parent})"), commit
     assert patch.startswith(f"# {tmp_path / 'c'}: sb3_magac\n") and "+z = 3" in patch, patch
