@@ -98,9 +98,9 @@ formation-10:
 #   209.70 +- 27.66): env_kwargs + spread_shaping 20 / 50: 236.27 +- 15.20 / 214.38 +- 34.99, no more pincers;
 #   + planar_actions true (the 2-D force as the action): 256.63 +- 4.97 (+12.04, inside this entry's CI), SAC
 #   with it 244.08 +- 9.60 (+34.38): it lifts SAC more, so neither is adopted (docs/results.md, session 63).
-# Session 65, at the paper's budget with planar_actions (seeds 0-2): 269.46, 270.48, 269.82 = 269.92 +- 1.29,
-#   +13.99 on this entry's 10 seeds (larger than both CIs); SAC given it 263.74 +- 14.51 (+6.18, p = 0.21: a
-#   tie), so not adopted until seeds 3-9 of both and the other three given it (docs/results.md, session 65).
+# Sessions 65-66, at the paper's budget with planar_actions (seeds 0-7): 272.01 +- 6.86, +16.08 on this
+#   entry's 10 seeds (larger than both CIs); SAC given it 267.88 +- 7.18 (+10.12 on its own entry): a tie
+#   (+4.13, p = 0.34, final), so not adopted (docs/results.md, sessions 65-66).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061

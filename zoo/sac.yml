@@ -70,8 +70,8 @@ formation-10:
 #   env_kwargs + planar_actions true (the 2-D force as the action) 244.08 +- 9.60 (+34.38, larger than both
 #   CIs), MAGAC-DD given it 256.63 +- 4.97; + spread_shaping 20: 219.42 +- 40.48. The zoo gives both the
 #   same actions; neither term is adopted (docs/results.md, session 63).
-# Session 65, at the paper's budget with planar_actions (seeds 0-2): 265.50, 257.22, 268.50 = 263.74 +- 14.51
-#   (+5.97 on this entry's 10 seeds, inside its CI); MAGAC-DD given it 269.92 +- 1.29 (+6.18, p = 0.21: a tie).
+# Sessions 65-66, at the paper's budget with planar_actions (seeds 0-7): 267.88 +- 7.18 (+10.12 on this
+#   entry's 10 seeds, larger than both CIs); MAGAC-DD given it 272.01 +- 6.86 (+4.13, p = 0.34: a tie).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061

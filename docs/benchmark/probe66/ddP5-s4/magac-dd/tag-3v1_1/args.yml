@@ -1,0 +1,22 @@
+command: train
+algo: magac-dd
+env: tag-3v1
+log_folder: docs/benchmark/probe66/ddP5-s4
+seed: 4
+env_kwargs: ['reward:individual', 'planar_actions:true']
+device: auto
+threads: 1
+n_timesteps: 375000
+n_envs: null
+eval_freq: 37500
+eval_episodes: 20
+final_episodes: 1000
+save_freq: -1
+save_replay_buffer: false
+hyperparams: ['buffer_size:375000']
+tensorboard_log: null
+no_tensorboard: false
+progress: false
+trained_agent: null
+verbose: 1
+argv: null
