@@ -100,7 +100,7 @@ formation-10:
 #   with it 244.08 +- 9.60 (+34.38): it lifts SAC more, so neither is adopted (docs/results.md, session 63).
 # Sessions 65-66, at the paper's budget with planar_actions (seeds 0-7): 272.01 +- 6.86, +16.08 on this
 #   entry's 10 seeds (larger than both CIs); SAC given it 267.88 +- 7.18 (+10.12 on its own entry): a tie
-#   (+4.13, p = 0.34, final), so not adopted (docs/results.md, sessions 65-66).
+#   (+4.13, p = 0.34, final); not adopted before MAAC, MASAC and MADDPG are run with it (docs/results.md).
 tag-3v1: &tag3v1
   <<: *table1
   learning_rate: 0.00061
