@@ -17,6 +17,7 @@ from helpers import PO, fixed_batch, seeded_model
 
 from sb3_magac import MAGAC, MASAC
 from sb3_magac.common.graph import AttentionAggregation, aggregate_edges, aggregate_others
+from sb3_magac.magac.magac import td_loss
 from sb3_magac.magac.policies import GlobalCritic
 from sb3_magac.masac.policies import ConcatCritic
 from sb3_magac.wrappers import MultiAgentVecEnv, make_vec_env, mpe2_module
@@ -200,17 +201,21 @@ def test_a_scenario_id_makes_the_env_as_sb3_does_with_a_gym_id(algo: type, tmp_p
         algo(policy, "cover3")
 
 
-@pytest.mark.parametrize(("dual", "decay", "local_batch", "n_step"),
-                         [(True, 0.999, "joint", False), (False, 0.999, "joint", False), (True, 1.0, "joint", False),
-                          (True, 0.999, "per_agent", False), (True, 1.0, "per_agent", False),
-                          (True, 0.999, "per_agent", True)])
-def test_train_losses_are_the_papers_equations(dual: bool, decay: float, local_batch: str, n_step: bool) -> None:
+@pytest.mark.parametrize(("dual", "decay", "local_batch", "n_step", "expectile"),
+                         [(True, 0.999, "joint", False, 0.5), (False, 0.999, "joint", False, 0.5),
+                          (True, 1.0, "joint", False, 0.5), (True, 0.999, "per_agent", False, 0.5),
+                          (True, 1.0, "per_agent", False, 0.5), (True, 0.999, "per_agent", True, 0.5),
+                          (True, 0.999, "joint", False, 0.8), (False, 0.999, "joint", True, 0.3)])
+def test_train_losses_are_the_papers_equations(dual: bool, decay: float, local_batch: str, n_step: bool,
+                                               expectile: float) -> None:
     """One update against eqs. 9-16 written out; ``decay=1`` (w1 = 0) takes the path that skips Q_g in eq. 11.
     ``local_batch="per_agent"``: eqs. 13-14 and eq. 10's term on their own batch, eq. 11 as the sum of
     ``w1 (alpha log pi - Q_g)`` on the joint batch and ``w2 (alpha log pi - Q_i)`` on the per-agent one.
-    ``n_step``: n-step samples, each bootstrapped with its own ``gamma^m`` (a row's, or an agent's)."""
+    ``n_step``: n-step samples, each bootstrapped with its own ``gamma^m`` (a row's, or an agent's).
+    ``expectile != 0.5``: each squared TD error weighted ``2 tau`` where the target is above Q, else ``2 (1 - tau)``."""
     per_agent = local_batch == "per_agent"
     model = small_model(dual_critic=dual, ent_coef=0.05, gamma=0.9, decay=decay, local_batch=local_batch,
+                        critic_expectile=expectile,
                         policy_kwargs={**SMALL, "n_graph_layers": 0} if per_agent else dict(SMALL))
     model.learn(110)  # sets up the logger; learning_starts=100 -> at most a few updates
     data = fixed_batch(model)
@@ -242,7 +247,9 @@ def test_train_losses_are_the_papers_equations(dual: bool, decay: float, local_b
         def loss(critic, target, r, batch, s, s_next, a_next, log_next):
             discount = gamma if batch.discounts is None else batch.discounts  # gamma^m for n-step samples
             y = r + discount * (1 - batch.dones) * (target(s_next, a_next).min(0).values - alpha * log_next)  # 14, 16
-            return sum(0.5 * ((q - y) ** 2).mean() for q in critic(s, batch.actions))  # eqs. 13 / 15
+            def weight(q):  # 1 for the paper's squared error (expectile 0.5)
+                return th.where(y > q, 2 * expectile, 2 * (1 - expectile))
+            return sum(0.5 * (weight(q) * (q - y) ** 2).mean() for q in critic(s, batch.actions))  # eqs. 13 / 15
 
         want_g = loss(pre.global_critic, pre.global_critic_target, data.team_rewards, data, s, *targets[0])
         want_i = loss(pre.local_critic, pre.local_critic_target, local.individual_rewards, local, s_l,
@@ -278,6 +285,28 @@ def test_local_batch_per_agent_is_refused_where_it_would_mix_agents() -> None:
 def test_decay_outside_0_1_is_refused(decay: float) -> None:
     with pytest.raises(ValueError, match=r"decay must be in \(0, 1\]"):
         small_model(dual_critic=True, decay=decay)
+
+
+@pytest.mark.parametrize("tau", [0.0, 1.0, -0.2])
+def test_critic_expectile_outside_0_1_is_refused(tau: float) -> None:
+    with pytest.raises(ValueError, match=r"critic_expectile must be in \(0, 1\)"):
+        small_model(dual_critic=True, critic_expectile=tau)
+
+
+def test_expectile_td_loss_is_the_squared_error_at_one_half_and_optimistic_above() -> None:
+    """At 0.5 the loss is ``mse_loss`` bit for bit (the default runs unchanged); fitted to targets 0 and 10
+    in equal parts, a constant Q settles at the tau-expectile, ``10 tau`` (0.5: the mean 5; 0.8: 8)."""
+    q, y = th.randn(64, 3), th.randn(64, 3)
+    assert th.equal(td_loss(q, y), th.nn.functional.mse_loss(q, y))
+    targets = th.tensor([0.0, 10.0] * 32)
+    for tau in (0.5, 0.8, 0.3):
+        c = th.zeros(1, requires_grad=True)
+        opt = th.optim.SGD([c], lr=0.05)
+        for _ in range(500):
+            opt.zero_grad()
+            td_loss(c.expand(64), targets, tau).backward()
+            opt.step()
+        assert c.item() == pytest.approx(10 * tau, abs=1e-3)
 
 
 def test_local_weight_follows_eq12_and_plain_magac_leaves_local_critic_alone() -> None:

@@ -20,6 +20,16 @@ GLOBAL_REWARDS = ("team", "reward")
 LOCAL_BATCHES = ("joint", "per_agent")
 
 
+def td_loss(q: th.Tensor, y: th.Tensor, expectile: float = 0.5) -> th.Tensor:
+    """Eqs. 13 and 15's squared TD error ``mean((y - Q)^2)``, or with ``expectile != 0.5`` its asymmetric form
+    ``mean(2 |expectile - 1[y < Q]| (y - Q)^2)`` (expectile regression), which equals it at 0.5."""
+    if expectile == 0.5:
+        return F.mse_loss(q, y)
+    delta = y - q
+    weight = th.where(delta > 0, 2.0 * expectile, 2.0 * (1.0 - expectile))
+    return (weight * delta.pow(2)).mean()
+
+
 class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
     """Graph-based multi-agent SAC with an optional dual critic (MAGAC-DD).
 
@@ -63,6 +73,12 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         bit for bit as with ``True`` (no random number is drawn for the global critic) in less time; the
         saved global critic stays at its initialisation. Default ``True``: the model stays a full MAGAC-DD,
         whose global critic a later run with ``decay < 1`` can follow.
+    :param critic_expectile: not the paper's, an option: the tau of an expectile regression in place of eqs. 13
+        and 15's squared TD error, for every critic trained: a TD error ``delta = y - Q`` is weighted
+        ``2 * tau`` where ``delta > 0`` and ``2 * (1 - tau)`` where not, so ``tau > 0.5`` learns a critic that
+        leans towards the better outcomes of the same (s, a), an optimistic (hysteretic, Matignon et al. 2007)
+        critic for cooperative agents whose teammates' exploration makes a coordinated move look worse on
+        average than it is; in ``(0, 1)``, default 0.5: the squared error itself, bit for bit.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"GraphPolicy": GraphPolicy}
@@ -76,7 +92,8 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                  ent_coef: str | float = 0.02, target_entropy: str | float = "auto",
                  dual_critic: bool = False, decay: float = 0.999, global_reward: str = "team",
                  detach_others: bool = False, local_batch: str = "joint", train_global_critic: bool = True,
-                 target_update_interval: int = 1, policy_kwargs: dict[str, Any] | None = None,
+                 critic_expectile: float = 0.5, target_update_interval: int = 1,
+                 policy_kwargs: dict[str, Any] | None = None,
                  stats_window_size: int = 100, tensorboard_log: str | None = None, verbose: int = 0,
                  seed: int | None = None, device: th.device | str = "auto", _init_setup_model: bool = True) -> None:
         if global_reward not in GLOBAL_REWARDS:
@@ -89,6 +106,10 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         if not 0.0 < decay <= 1.0:
             raise ValueError(f"decay must be in (0, 1] (eq. 12: w2 <- w2 * decay per gradient step), got {decay}; "
                              "1 keeps w2 = 1, 0.999 is the paper's")
+        if not 0.0 < critic_expectile < 1.0:
+            raise ValueError(f"critic_expectile must be in (0, 1) (the expectile of the TD targets each critic "
+                             f"learns), got {critic_expectile}; 0.5 is the paper's squared error, above it optimistic")
+        self.critic_expectile = critic_expectile
         self.ent_coef, self.target_entropy = ent_coef, target_entropy
         self.dual_critic, self.decay, self.global_reward = dual_critic, decay, global_reward
         self.detach_others, self.local_batch = detach_others, local_batch
@@ -199,13 +220,13 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                     y_i = local.individual_rewards + self._discount(local) * (1.0 - local.dones) * (
                         q_i_next - alpha * log_next)
 
-            # eq. 15 (global) and eq. 13 (local): squared TD errors, one per twin critic
-            critic_loss = 0.0
+            # eq. 15 (global) and eq. 13 (local): squared TD errors (or expectile ones), one per twin critic
+            critic_loss, tau_e = 0.0, self.critic_expectile
             if train_g:
-                critic_loss = global_loss = 0.5 * sum(F.mse_loss(q, y_g) for q in p.global_critic(s, actions))
+                critic_loss = global_loss = 0.5 * sum(td_loss(q, y_g, tau_e) for q in p.global_critic(s, actions))
                 logs["global_critic_loss"].append(global_loss.item())
             if self.dual_critic:  # plain MAGAC: the local critic is neither trained nor used
-                local_loss = 0.5 * sum(F.mse_loss(q, y_i) for q in p.local_critic(s_l, local.actions))
+                local_loss = 0.5 * sum(td_loss(q, y_i, tau_e) for q in p.local_critic(s_l, local.actions))
                 critic_loss = critic_loss + local_loss
                 logs["local_critic_loss"].append(local_loss.item())
             p.critic_optimizer.zero_grad()
