@@ -17,6 +17,7 @@ from helpers import PO, fixed_batch, seeded_model
 
 from sb3_magac import MAGAC, MASAC
 from sb3_magac.common.graph import AttentionAggregation, aggregate_edges, aggregate_others
+from sb3_magac.common.noise import colored_noise
 from sb3_magac.magac.magac import td_loss
 from sb3_magac.magac.policies import GlobalCritic
 from sb3_magac.masac.policies import ConcatCritic
@@ -513,3 +514,40 @@ def test_seed_gives_reproducible_runs() -> None:
         model.learn(300)
         params.append(th.nn.utils.parameters_to_vector(model.policy.parameters()).detach())
     assert th.equal(params[0], params[1])
+
+
+@pytest.mark.parametrize("steps", [25, 24, 1])
+def test_colored_noise_is_unit_gaussian_and_correlated_by_beta(steps: int) -> None:
+    """Each sequence is about unit variance; steps are independent at beta 0 and ever more correlated at
+    1 (pink) and 2 (red), which is what carries an agent on a detour for several steps."""
+    rng = np.random.default_rng(0)
+    lag1 = []
+    for beta in (0.0, 1.0, 2.0):
+        x = colored_noise(beta, steps, (4000, 2), rng)
+        assert x.shape == (4000, 2, steps)
+        assert abs(x.mean()) < 0.05 and 0.9 < x.std() < 1.2
+        if steps > 1:
+            lag1.append(float(np.mean(x[..., 1:] * x[..., :-1]) / np.mean(x * x)))
+    if steps > 1:
+        assert abs(lag1[0]) < 0.03 and 0.4 < lag1[1] < lag1[2]
+
+
+def test_noise_beta_drives_the_rollout_actions_and_restarts_each_episode() -> None:
+    """With ``noise_beta > 0`` each stored action is ``tanh(mean + std * eps)`` for the slot's next noise step
+    (here eps = 0: the deterministic action), and a slot starts a new sequence when its episode ends."""
+    model = small_model(dual_critic=True, noise_beta=1.0, noise_steps=25, learning_starts=30, buffer_size=1000)
+    model.learn(90)  # past the warm-up: the colored noise drives the next steps
+    assert model._noise is not None and model._noise.buffer.shape == (3, model.action_space.shape[0], 25)
+    model._noise.sample = lambda: np.zeros_like(model._noise.buffer[:, :, 0])  # type: ignore[method-assign]
+    steps = model.replay_buffer.pos
+    want = model.policy.scale_action(model.predict(model._last_obs, deterministic=True)[0])  # before the update
+    model.learn(3, reset_num_timesteps=False)  # one vector step: 3 slots
+    stored = model.replay_buffer.actions[steps, 0]  # (N, A), scaled to [-1, 1]
+    np.testing.assert_allclose(stored, want, atol=1e-6)
+    with pytest.raises(ValueError, match="noise_beta must be >= 0"):
+        small_model(noise_beta=-1.0)
+    model = small_model(dual_critic=True, noise_beta=2.0, noise_steps=40, learning_starts=30)  # 40: not 25
+    model.learn(3 * 25 * 4)  # four whole episodes: every slot ended one just now (90 noise steps drawn)
+    assert (model._noise.t == model._noise.steps).all()
+    model.learn(3 * 5, reset_num_timesteps=False)
+    assert (model._noise.t == 5).all()

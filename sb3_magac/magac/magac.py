@@ -5,6 +5,7 @@ from __future__ import annotations
 import warnings
 from typing import Any, ClassVar
 
+import numpy as np
 import torch as th
 import torch.nn.functional as F
 from stable_baselines3.common.policies import BasePolicy
@@ -12,6 +13,7 @@ from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import polyak_update
 
 from ..common.buffers import MultiAgentReplayBufferSamples
+from ..common.noise import ColoredNoise
 from ..common.off_policy import MultiAgentOffPolicyAlgorithm
 from ..common.sac import EntropyCoefMixin
 from .policies import GraphPolicy
@@ -79,6 +81,13 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         leans towards the better outcomes of the same (s, a), an optimistic (hysteretic, Matignon et al. 2007)
         critic for cooperative agents whose teammates' exploration makes a coordinated move look worse on
         average than it is; in ``(0, 1)``, default 0.5: the squared error itself, bit for bit.
+    :param noise_beta: not the paper's, an option: the exploration noise of the rollouts (after
+        ``learning_starts``), ``a = tanh(mean + std * eps)``, takes ``eps`` from colored noise with a
+        ``1 / f^beta`` spectrum over each episode of each agent (Eberhard et al. 2023: 1 pink, 2 red, slow
+        drifts that carry an agent on a detour for several steps) instead of independent steps. Default 0:
+        SB3's sampling, bit for bit. The update (eqs. 9-16) is unchanged; the noise is not saved.
+    :param noise_steps: the length of each colored noise sequence, the env's episode length (25, mpe2's
+        ``max_cycles``); a slot draws a new sequence at each of its episode starts.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"GraphPolicy": GraphPolicy}
@@ -92,7 +101,8 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                  ent_coef: str | float = 0.02, target_entropy: str | float = "auto",
                  dual_critic: bool = False, decay: float = 0.999, global_reward: str = "team",
                  detach_others: bool = False, local_batch: str = "joint", train_global_critic: bool = True,
-                 critic_expectile: float = 0.5, target_update_interval: int = 1,
+                 critic_expectile: float = 0.5, noise_beta: float = 0.0, noise_steps: int = 25,
+                 target_update_interval: int = 1,
                  policy_kwargs: dict[str, Any] | None = None,
                  stats_window_size: int = 100, tensorboard_log: str | None = None, verbose: int = 0,
                  seed: int | None = None, device: th.device | str = "auto", _init_setup_model: bool = True) -> None:
@@ -110,6 +120,11 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
             raise ValueError(f"critic_expectile must be in (0, 1) (the expectile of the TD targets each critic "
                              f"learns), got {critic_expectile}; 0.5 is the paper's squared error, above it optimistic")
         self.critic_expectile = critic_expectile
+        if noise_beta < 0.0 or noise_steps < 1:
+            raise ValueError(f"noise_beta must be >= 0 (0 white, 1 pink, 2 red) and noise_steps >= 1 (the episode "
+                             f"length), got noise_beta={noise_beta}, noise_steps={noise_steps}")
+        self.noise_beta, self.noise_steps = noise_beta, noise_steps
+        self._noise: ColoredNoise | None = None
         self.ent_coef, self.target_entropy = ent_coef, target_entropy
         self.dual_critic, self.decay, self.global_reward = dual_critic, decay, global_reward
         self.detach_others, self.local_batch = detach_others, local_batch
@@ -165,6 +180,32 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                           "and local critic bit for bit, in about half the update time on tag-6v2 "
                           "(benchmarks/update_speed.py). Keep it if a later run with decay < 1 is to follow it.",
                           UserWarning, stacklevel=3)
+
+    def _sample_action(self, learning_starts: int, action_noise: Any = None,
+                       n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """SB3's exploration, or with ``noise_beta > 0`` the policy's squashed Gaussian driven by colored
+        noise: ``tanh(mean + std * eps_t)``, ``eps_t`` the next step of the slot's sequence."""
+        if self.noise_beta == 0.0 or self.num_timesteps < learning_starts:
+            return super()._sample_action(learning_starts, action_noise, n_envs)
+        if self._noise is None or self._noise.buffer.shape[:2] != (n_envs, self.action_space.shape[0]):
+            self._noise = ColoredNoise(self.noise_beta, self.noise_steps, n_envs, self.action_space.shape[0],
+                                       seed=self.seed)
+        with th.no_grad():
+            mean, log_std = self.policy.action_params(self.policy.obs_to_tensor(self._last_obs)[0])
+            eps = th.as_tensor(self._noise.sample(), dtype=mean.dtype, device=mean.device)
+            scaled = th.tanh(mean + log_std.exp() * eps).cpu().numpy()
+        if action_noise is not None:
+            scaled = np.clip(scaled + action_noise(), -1, 1)
+        return self.policy.unscale_action(scaled), scaled
+
+    def _store_transition(self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray,
+                          dones: np.ndarray, infos: list[dict[str, Any]]) -> None:
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+        if self._noise is not None:  # a slot whose episode ended starts a fresh noise sequence
+            self._noise.reset(dones)
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_noise"]
 
     @property
     def global_weight(self) -> float:

@@ -293,10 +293,18 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
     def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:
         return self._predict(obs, deterministic=deterministic)
 
-    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+    def _actor_input(self, observation: PyTorchObs) -> th.Tensor:
         obs = self.joint(observation)  # (B, N, D)
-        s = self.actor_features(obs) if self.actor_encoder is not None else self.encoder(obs, self.class_index)
-        return self.actor(s, deterministic=deterministic).reshape(-1, self.actor.mu.out_features)
+        return self.actor_features(obs) if self.actor_encoder is not None else self.encoder(obs, self.class_index)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self.actor(self._actor_input(observation), deterministic=deterministic).reshape(
+            -1, self.actor.mu.out_features)
+
+    def action_params(self, observation: PyTorchObs) -> tuple[th.Tensor, th.Tensor]:
+        """The squashed Gaussian's mean and log std before the tanh, ``(slots, A)`` each, for the slots'
+        observations: ``tanh(mean + exp(log_std) * eps)`` is the policy's action for a noise ``eps``."""
+        return self.actor._params(self._actor_input(observation))
 
     def set_training_mode(self, mode: bool) -> None:
         for m in (self.encoder, self.actor, self.local_critic, self.global_critic, self.actor_encoder):

@@ -1,0 +1,58 @@
+"""Temporally correlated (colored) Gaussian noise for exploration, as in Eberhard et al. 2023, "Pink noise is
+all you need: colored noise exploration in deep reinforcement learning" (ICLR)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def colored_noise(beta: float, steps: int, shape: tuple[int, ...], rng: np.random.Generator) -> np.ndarray:
+    """Sequences of ``steps`` unit-variance Gaussian samples whose power spectrum falls as ``1 / f^beta``, one
+    per entry of ``shape``: an array ``shape + (steps,)``. ``beta = 0`` is white noise (independent steps), 1
+    pink, 2 red (Brownian-like: slow drifts). Timmer and Koenig's method (the ``colorednoise`` package's):
+    Gaussian Fourier coefficients scaled by ``f^(-beta / 2)``, the lowest frequency floored at ``1 / steps``,
+    then normalized by the theoretical standard deviation."""
+    if steps < 1:
+        raise ValueError(f"colored noise needs at least one step per sequence, got steps={steps}")
+    f = np.fft.rfftfreq(steps)
+    f[0] = 1.0 / steps
+    scale = f ** (-beta / 2.0)
+    w = scale[1:].copy()
+    if steps > 1:
+        w[-1] *= (1 + steps % 2) / 2.0
+    sigma = 2.0 * np.sqrt(np.sum(w ** 2)) / steps
+    real = rng.standard_normal(shape + (f.size,)) * scale
+    imag = rng.standard_normal(shape + (f.size,)) * scale
+    if steps % 2 == 0:  # the Nyquist coefficient is real
+        imag[..., -1] = 0.0
+        real[..., -1] *= np.sqrt(2.0)
+    imag[..., 0] = 0.0  # so is the mean's
+    real[..., 0] *= np.sqrt(2.0)
+    if steps == 1:
+        return rng.standard_normal(shape + (1,))
+    return np.fft.irfft(real + 1j * imag, n=steps, axis=-1) / sigma
+
+
+class ColoredNoise:
+    """One colored noise sequence per (slot, action dimension), restarted at each of the slot's episodes:
+    ``sample()`` gives the next ``(slots, action_dim)`` step, ``reset(mask)`` starts the masked slots anew
+    (a sequence is drawn when a slot starts or runs out of its ``steps``)."""
+
+    def __init__(self, beta: float, steps: int, slots: int, action_dim: int, seed: int | None = None) -> None:
+        self.beta, self.steps = beta, steps
+        self.rng = np.random.default_rng(seed)
+        self.buffer = np.zeros((slots, action_dim, steps))
+        self.t = np.full(slots, steps)  # every slot draws its first sequence on the first sample
+
+    def sample(self) -> np.ndarray:
+        fresh = self.t >= self.steps
+        if fresh.any():
+            self.buffer[fresh] = colored_noise(self.beta, self.steps, (int(fresh.sum()), self.buffer.shape[1]),
+                                               self.rng)
+            self.t[fresh] = 0
+        out = self.buffer[np.arange(len(self.t)), :, self.t]
+        self.t += 1
+        return out
+
+    def reset(self, mask: np.ndarray) -> None:
+        self.t[np.asarray(mask, dtype=bool)] = self.steps
