@@ -14,12 +14,13 @@ def colored_noise(beta: float, steps: int, shape: tuple[int, ...], rng: np.rando
     then normalized by the theoretical standard deviation."""
     if steps < 1:
         raise ValueError(f"colored noise needs at least one step per sequence, got steps={steps}")
+    if steps == 1:  # one step has no spectrum: a plain Gaussian
+        return rng.standard_normal(shape + (1,))
     f = np.fft.rfftfreq(steps)
     f[0] = 1.0 / steps
     scale = f ** (-beta / 2.0)
     w = scale[1:].copy()
-    if steps > 1:
-        w[-1] *= (1 + steps % 2) / 2.0
+    w[-1] *= (1 + steps % 2) / 2.0
     sigma = 2.0 * np.sqrt(np.sum(w ** 2)) / steps
     real = rng.standard_normal(shape + (f.size,)) * scale
     imag = rng.standard_normal(shape + (f.size,)) * scale
@@ -28,8 +29,6 @@ def colored_noise(beta: float, steps: int, shape: tuple[int, ...], rng: np.rando
         real[..., -1] *= np.sqrt(2.0)
     imag[..., 0] = 0.0  # so is the mean's
     real[..., 0] *= np.sqrt(2.0)
-    if steps == 1:
-        return rng.standard_normal(shape + (1,))
     return np.fft.irfft(real + 1j * imag, n=steps, axis=-1) / sigma
 
 
