@@ -3,7 +3,7 @@ benchmark's own score, and the Hungarian matching of agents to the slots of a tu
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -32,17 +32,24 @@ def matched_ring(pos: np.ndarray, center: np.ndarray, radius: float, turns: Sequ
     return best[1]
 
 
-def scripted_scores(env_id: str, episodes: int, forces: Forces, seed: int = 0) -> np.ndarray:
-    """The score of each of ``episodes`` episodes (env seeds ``seed``, ``seed + 1``, ...) when every learning
-    agent takes ``planar_action`` of its force: the wrapped env's ``score`` summed over the agents and steps,
-    as every table here reports it."""
+def scripted_steps(env_id: str, episodes: int, forces: Forces, seed: int = 0) -> Iterator[tuple[int, dict]]:
+    """``(episode, infos)`` for every step of ``episodes`` episodes (env seeds ``seed``, ``seed + 1``, ...)
+    when every learning agent takes ``planar_action`` of its force; ``infos`` by agent name (the wrapped
+    env's ``score``, ``individual_reward``, ...)."""
     env = make_parallel_env(env_id)
     world = env.unwrapped.world
-    scores = np.zeros(episodes)
     for ep in range(episodes):
         env.reset(seed=seed + ep)
         while env.agents:
             by_name = forces(world)
             _, _, _, _, infos = env.step({name: planar_action(by_name[name]) for name in env.agents})
-            scores[ep] += sum(info["score"] for info in infos.values())
+            yield ep, infos
+
+
+def scripted_scores(env_id: str, episodes: int, forces: Forces, seed: int = 0) -> np.ndarray:
+    """The score of each of ``episodes`` episodes (``scripted_steps``): the wrapped env's ``score`` summed
+    over the agents and steps, as every table here reports it."""
+    scores = np.zeros(episodes)
+    for ep, infos in scripted_steps(env_id, episodes, forces, seed):
+        scores[ep] += sum(info["score"] for info in infos.values())
     return scores

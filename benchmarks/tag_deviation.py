@@ -15,13 +15,13 @@ not pay on the individual reward: ``B`` is stable against it for learners of tha
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 import numpy as np
+from scripted_episodes import scripted_steps
 from tag_scripted import LAWS, controller, predator_forces
 
 from sb3_magac.common.evaluation import confidence_interval
-from sb3_magac.wrappers import make_parallel_env
-from sb3_magac.wrappers.scripted import planar_action
 
 STANDOFF = {"pursue": 0.0, "track": 0.0, "deadbeat": 0.1, "surround": 0.11, "roles": 0.11}  # each law's best
 
@@ -29,20 +29,17 @@ STANDOFF = {"pursue": 0.0, "track": 0.0, "deadbeat": 0.1, "surround": 0.11, "rol
 def deviation(env_id: str, episodes: int, law0: str, law_rest: str, seed: int = 0) -> dict[str, np.ndarray]:
     """Per episode: predator 0's contact steps, the other predators' mean contact steps, the score."""
     forces0, forces_rest = (controller(law, "nearest", STANDOFF[law]) for law in (law0, law_rest))
-    env = make_parallel_env(env_id)
-    world = env.unwrapped.world
+
+    def mixed(world: Any) -> dict[str, np.ndarray]:  # predator 0 by its law, the others by theirs
+        first, rest = predator_forces(world, forces0), predator_forces(world, forces_rest)
+        return {**rest, next(iter(first)): next(iter(first.values()))}
+
     out = {k: np.zeros(episodes) for k in ("deviator", "others", "score")}
-    for ep in range(episodes):
-        env.reset(seed=seed + ep)
-        while env.agents:
-            f0, fr = predator_forces(world, forces0), predator_forces(world, forces_rest)
-            names = list(f0)
-            acts = {n: planar_action(f0[n] if n == names[0] else fr[n]) for n in env.agents}
-            _, _, _, _, infos = env.step(acts)
-            hits = np.array([infos[n]["individual_reward"] / 10.0 for n in names])
-            out["deviator"][ep] += hits[0]
-            out["others"][ep] += hits[1:].mean()
-            out["score"][ep] += sum(info["score"] for info in infos.values())
+    for ep, infos in scripted_steps(env_id, episodes, mixed, seed):
+        hits = np.array([info["individual_reward"] / 10.0 for info in infos.values()])  # predators in order
+        out["deviator"][ep] += hits[0]
+        out["others"][ep] += hits[1:].mean()
+        out["score"][ep] += sum(info["score"] for info in infos.values())
     return out
 
 
