@@ -17,7 +17,7 @@ from helpers import PO, fixed_batch, seeded_model
 
 from sb3_magac import MAGAC, MASAC
 from sb3_magac.common.graph import AttentionAggregation, aggregate_edges, aggregate_others
-from sb3_magac.common.noise import colored_noise
+from sb3_magac.common.noise import StateNoise, colored_noise
 from sb3_magac.magac.magac import td_loss
 from sb3_magac.magac.policies import GlobalCritic
 from sb3_magac.masac.policies import ConcatCritic
@@ -551,3 +551,58 @@ def test_noise_beta_drives_the_rollout_actions_and_restarts_each_episode() -> No
     assert (model._noise.t == model._noise.steps).all()
     model.learn(3 * 5, reset_num_timesteps=False)
     assert (model._noise.t == 5).all()
+
+
+def test_state_noise_is_unit_gaussian_a_function_of_the_state_and_shared_by_a_group() -> None:
+    """``StateNoise``: each entry is about a unit Gaussian over matrices; within a sequence the same features
+    give the same noise (a perturbed policy, not a fresh draw); the slots of a group share the matrix (equal
+    features, equal noise) where other groups and ``group_size = 1`` do not; the shared mean of the features
+    is left out; a reset redraws the group's matrix."""
+    rng = np.random.default_rng(0)
+    z = rng.standard_normal((4, 16)) + 5.0  # two groups of two slots; a large shared part, as after a ReLU
+    z[1] = z[0]
+    draws = []
+    for _ in range(2000):
+        noise = StateNoise(4, 2, 16, 3, steps=25, seed=int(rng.integers(1 << 30)))
+        noise.mean = np.full(16, 5.0)
+        draws.append(noise.sample(z))
+    eps = np.stack(draws)  # (draws, slots, action)
+    assert abs(eps.mean()) < 0.05 and 0.95 < eps.std() < 1.05
+    np.testing.assert_allclose(eps[:, 0], eps[:, 1])  # one group, equal features: equal noise
+    assert abs(np.corrcoef(eps[:, 0, 0], eps[:, 2, 0])[0, 1]) < 0.1  # other group: its own matrix
+    noise = StateNoise(4, 1, 16, 3, steps=25, seed=1)
+    first = noise.sample(z)
+    assert not np.allclose(first[0], first[1])  # group_size 1: each slot its own matrix
+    np.testing.assert_allclose(noise.sample(z), first)  # same state, same sequence: same noise
+    noise.reset(np.array([False, False, True, False]))
+    again = noise.sample(z)
+    np.testing.assert_allclose(again[:2], first[:2])
+    assert not np.allclose(again[2], first[2])  # the reset slot's matrix is new
+    flat = StateNoise(2, 1, 16, 3, steps=25, seed=2)
+    assert np.allclose(flat.sample(np.full((2, 16), 7.0)), 0.0)  # features all shared: nothing left to perturb
+    with pytest.raises(ValueError, match="whole number of groups"):
+        StateNoise(5, 2, 16, 3, steps=25)
+
+
+@pytest.mark.parametrize("mode", ["agent", "copy"])
+def test_noise_state_drives_the_rollout_actions(mode: str) -> None:
+    """With ``noise_state`` each stored action is ``tanh(mean + std * eps)``, ``eps`` the state noise of the
+    actor's last hidden layer for the slot's group (one per agent, or one per env copy of N agents)."""
+    model = small_model(dual_critic=True, noise_state=mode, learning_starts=30, buffer_size=1000)
+    model.learn(90)
+    noise = model._noise
+    assert isinstance(noise, StateNoise) and noise.group_size == (3 if mode == "copy" else 1)
+    obs = model.policy.obs_to_tensor(model._last_obs)[0]
+    with th.no_grad():
+        z, mean, log_std = model.policy.action_latent(obs)
+    state = (noise.rng.bit_generator.state, noise.weights.copy(), noise.t.copy(), noise.mean.copy())
+    eps = noise.sample(z.numpy())
+    noise.rng.bit_generator.state, noise.weights, noise.t, noise.mean = state  # the rollout draws it again
+    want = th.tanh(mean + log_std.exp() * th.as_tensor(eps, dtype=mean.dtype)).numpy()
+    steps = model.replay_buffer.pos
+    model.learn(3, reset_num_timesteps=False)  # one vector step: 3 slots
+    np.testing.assert_allclose(model.replay_buffer.actions[steps, 0], want, atol=1e-6)
+    with pytest.raises(ValueError, match="unknown noise_state"):
+        small_model(noise_state="joint")
+    with pytest.raises(ValueError, match="two kinds of exploration noise"):
+        small_model(noise_state=mode, noise_beta=1.0)

@@ -55,3 +55,43 @@ class ColoredNoise:
 
     def reset(self, mask: np.ndarray) -> None:
         self.t[np.asarray(mask, dtype=bool)] = self.steps
+
+
+class StateNoise:
+    """State-dependent exploration noise (gSDE, Raffin et al. 2022, in its normalized form), one noise matrix
+    per group of slots: ``eps_i = W_g^T phi_i / ||phi_i||`` for slot i of group g, ``phi_i`` the policy's last
+    hidden layer less its running mean (so that the part every state shares, which would push all agents one
+    way for a whole episode, is left out). For a fixed ``phi_i`` each entry of ``eps_i`` is a unit Gaussian, as
+    SAC's own noise; but ``eps`` is a function of the state, held for a sequence of ``steps`` (a slot's
+    episode), so an agent deviates from its policy the same way wherever it sees the same thing: a randomly
+    perturbed policy. With ``group_size = N`` (one group per env copy) the agents of a copy share ``W``: they
+    follow one perturbed shared policy, a joint deviation, where ``group_size = 1`` perturbs each agent
+    alone. ``sample(z)`` gives ``(slots, action_dim)``; ``reset(mask)`` redraws the matrices of the groups
+    with a masked slot at their next sample."""
+
+    def __init__(self, slots: int, group_size: int, latent_dim: int, action_dim: int, steps: int,
+                 seed: int | None = None, momentum: float = 0.01) -> None:
+        if group_size < 1 or slots % group_size:
+            raise ValueError(f"{slots} slots are not a whole number of groups of {group_size}")
+        self.group_size, self.steps, self.momentum = group_size, steps, momentum
+        self.rng = np.random.default_rng(seed)
+        self.weights = np.zeros((slots // group_size, latent_dim, action_dim))
+        self.t = np.full(slots // group_size, steps)  # every group draws its first matrix on the first sample
+        self.mean: np.ndarray | None = None  # the running mean of the features, set by the first sample
+
+    def sample(self, z: np.ndarray) -> np.ndarray:
+        step_mean = z.mean(axis=0)
+        self.mean = step_mean if self.mean is None else self.mean + self.momentum * (step_mean - self.mean)
+        phi = z - self.mean
+        fresh = self.t >= self.steps
+        if fresh.any():
+            self.weights[fresh] = self.rng.standard_normal((int(fresh.sum()),) + self.weights.shape[1:])
+            self.t[fresh] = 0
+        self.t += 1
+        w = self.weights[np.arange(len(z)) // self.group_size]  # (slots, latent, action)
+        norm = np.maximum(np.linalg.norm(phi, axis=1, keepdims=True), 1e-8)
+        return np.einsum("sl,sla->sa", phi, w) / norm
+
+    def reset(self, mask: np.ndarray) -> None:
+        ended = np.asarray(mask, dtype=bool).reshape(-1, self.group_size).any(axis=1)
+        self.t[ended] = self.steps

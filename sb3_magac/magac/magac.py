@@ -13,13 +13,14 @@ from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import polyak_update
 
 from ..common.buffers import MultiAgentReplayBufferSamples
-from ..common.noise import ColoredNoise
+from ..common.noise import ColoredNoise, StateNoise
 from ..common.off_policy import MultiAgentOffPolicyAlgorithm
 from ..common.sac import EntropyCoefMixin
 from .policies import GraphPolicy
 
 GLOBAL_REWARDS = ("team", "reward")
 LOCAL_BATCHES = ("joint", "per_agent")
+NOISE_STATES = ("off", "agent", "copy")
 
 
 def td_loss(q: th.Tensor, y: th.Tensor, expectile: float = 0.5) -> th.Tensor:
@@ -87,7 +88,16 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         drifts that carry an agent on a detour for several steps) instead of independent steps. Default 0:
         SB3's sampling, bit for bit. The update (eqs. 9-16) is unchanged; the noise is not saved.
     :param noise_steps: the length of each colored noise sequence, the env's episode length (25, mpe2's
-        ``max_cycles``); a slot draws a new sequence at each of its episode starts.
+        ``max_cycles``); a slot draws a new sequence at each of its episode starts. With ``noise_state``, how
+        long a noise matrix is held (also redrawn at each episode start).
+    :param noise_state: not the paper's, an option: ``"agent"`` or ``"copy"`` drives the rollouts'
+        ``tanh(mean + std * eps)`` with state-dependent noise (gSDE, Raffin et al. 2022;
+        ``common.noise.StateNoise``), ``eps = W^T phi(s_i) / ||phi(s_i)||`` from the actor's last hidden layer
+        ``phi`` less its running mean, ``W`` a Gaussian matrix held for an episode: each agent follows a
+        randomly perturbed policy. ``"agent"`` draws a ``W`` per agent; ``"copy"`` one per env copy, shared by
+        its N agents, so that they deviate together, as one perturbed shared policy (a joint move that
+        independent noise rarely makes). Default ``"off"``: SB3's sampling; not with ``noise_beta``. The
+        update (eqs. 9-16) is unchanged; the noise is not saved.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"GraphPolicy": GraphPolicy}
@@ -102,7 +112,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                  dual_critic: bool = False, decay: float = 0.999, global_reward: str = "team",
                  detach_others: bool = False, local_batch: str = "joint", train_global_critic: bool = True,
                  critic_expectile: float = 0.5, noise_beta: float = 0.0, noise_steps: int = 25,
-                 target_update_interval: int = 1,
+                 noise_state: str = "off", target_update_interval: int = 1,
                  policy_kwargs: dict[str, Any] | None = None,
                  stats_window_size: int = 100, tensorboard_log: str | None = None, verbose: int = 0,
                  seed: int | None = None, device: th.device | str = "auto", _init_setup_model: bool = True) -> None:
@@ -123,8 +133,13 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         if noise_beta < 0.0 or noise_steps < 1:
             raise ValueError(f"noise_beta must be >= 0 (0 white, 1 pink, 2 red) and noise_steps >= 1 (the episode "
                              f"length), got noise_beta={noise_beta}, noise_steps={noise_steps}")
-        self.noise_beta, self.noise_steps = noise_beta, noise_steps
-        self._noise: ColoredNoise | None = None
+        if noise_state not in NOISE_STATES:
+            raise ValueError(f"unknown noise_state {noise_state!r}; use one of {NOISE_STATES}")
+        if noise_state != "off" and noise_beta != 0.0:
+            raise ValueError(f"noise_state={noise_state!r} and noise_beta={noise_beta} are two kinds of exploration "
+                             "noise; set one of them (noise_beta=0 or noise_state='off')")
+        self.noise_beta, self.noise_steps, self.noise_state = noise_beta, noise_steps, noise_state
+        self._noise: ColoredNoise | StateNoise | None = None
         self.ent_coef, self.target_entropy = ent_coef, target_entropy
         self.dual_critic, self.decay, self.global_reward = dual_critic, decay, global_reward
         self.detach_others, self.local_batch = detach_others, local_batch
@@ -183,20 +198,32 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
 
     def _sample_action(self, learning_starts: int, action_noise: Any = None,
                        n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
-        """SB3's exploration, or with ``noise_beta > 0`` the policy's squashed Gaussian driven by colored
-        noise: ``tanh(mean + std * eps_t)``, ``eps_t`` the next step of the slot's sequence."""
-        if self.noise_beta == 0.0 or self.num_timesteps < learning_starts:
+        """SB3's exploration, or with ``noise_beta > 0`` / ``noise_state`` the policy's squashed Gaussian driven
+        by the option's noise: ``tanh(mean + std * eps)``, ``eps`` the slot's next colored noise step or its
+        state-dependent noise."""
+        if (self.noise_beta == 0.0 and self.noise_state == "off") or self.num_timesteps < learning_starts:
             return super()._sample_action(learning_starts, action_noise, n_envs)
-        if self._noise is None or self._noise.buffer.shape[:2] != (n_envs, self.action_space.shape[0]):
-            self._noise = ColoredNoise(self.noise_beta, self.noise_steps, n_envs, self.action_space.shape[0],
-                                       seed=self.seed)
         with th.no_grad():
-            mean, log_std = self.policy.action_params(self.policy.obs_to_tensor(self._last_obs)[0])
-            eps = th.as_tensor(self._noise.sample(), dtype=mean.dtype, device=mean.device)
+            z, mean, log_std = self.policy.action_latent(self.policy.obs_to_tensor(self._last_obs)[0])
+            eps = th.as_tensor(self._exploration_noise(z.cpu().numpy(), n_envs), dtype=mean.dtype,
+                               device=mean.device)
             scaled = th.tanh(mean + log_std.exp() * eps).cpu().numpy()
         if action_noise is not None:
             scaled = np.clip(scaled + action_noise(), -1, 1)
         return self.policy.unscale_action(scaled), scaled
+
+    def _exploration_noise(self, z: np.ndarray, n_envs: int) -> np.ndarray:
+        """The option's ``eps``, ``(n_envs, A)``, for the slots' actor features ``z``."""
+        action_dim = self.action_space.shape[0]
+        if self.noise_state == "off":
+            if not isinstance(self._noise, ColoredNoise) or self._noise.buffer.shape[:2] != (n_envs, action_dim):
+                self._noise = ColoredNoise(self.noise_beta, self.noise_steps, n_envs, action_dim, seed=self.seed)
+            return self._noise.sample()
+        group = self.policy.n_agents if self.noise_state == "copy" else 1
+        if not isinstance(self._noise, StateNoise) or self._noise.weights.shape != (n_envs // group, z.shape[1],
+                                                                                      action_dim):
+            self._noise = StateNoise(n_envs, group, z.shape[1], action_dim, self.noise_steps, seed=self.seed)
+        return self._noise.sample(z)
 
     def _store_transition(self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray,
                           dones: np.ndarray, infos: list[dict[str, Any]]) -> None:

@@ -43,8 +43,12 @@ class GraphActor(nn.Module):
         self.dist = SquashedDiagGaussianDistribution(action_dim)
 
     def _params(self, s: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        return self.latent_params(s)[1:]
+
+    def latent_params(self, s: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """The last hidden layer ``z`` and the Gaussian's mean and log std read from it, one row per agent."""
         z = self.latent(s.reshape(-1, s.shape[-1]))  # agents as batch rows: SB3's distribution sums dim 1
-        return self.mu(z), th.clamp(self.log_std(z), LOG_STD_MIN, LOG_STD_MAX)
+        return z, self.mu(z), th.clamp(self.log_std(z), LOG_STD_MIN, LOG_STD_MAX)
 
     def forward(self, s: th.Tensor, deterministic: bool = False) -> th.Tensor:
         """Actions ``(B, N, A)`` for states ``(B, N, H)``."""
@@ -305,6 +309,11 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         """The squashed Gaussian's mean and log std before the tanh, ``(slots, A)`` each, for the slots'
         observations: ``tanh(mean + exp(log_std) * eps)`` is the policy's action for a noise ``eps``."""
         return self.actor._params(self._actor_input(observation))
+
+    def action_latent(self, observation: PyTorchObs) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """``action_params`` with the actor's last hidden layer ``z`` first, ``(slots, hidden)``: the features
+        of the state-dependent exploration noise (``MAGAC(noise_state=...)``)."""
+        return self.actor.latent_params(self._actor_input(observation))
 
     def set_training_mode(self, mode: bool) -> None:
         for m in (self.encoder, self.actor, self.local_critic, self.global_critic, self.actor_encoder):
