@@ -322,6 +322,15 @@ def test_local_weight_follows_eq12_and_plain_magac_leaves_local_critic_alone() -
         assert model.logger.name_to_value["train/local_weight"] == w2
     assert w2 < 0.97 ** 100 * 1.000001
 
+    late = small_model(dual_critic=True, decay=0.97, decay_start=30, learning_starts=60, buffer_size=1000)
+    late.learn(60)  # the warm-up alone: no update yet
+    for n in range(40):  # w2 stays 1 for the first 30 gradient steps, then decays by eq. 12
+        late.train(gradient_steps=1, batch_size=16)
+        assert late.local_weight == pytest.approx(0.97 ** max(0, n + 1 - 30), rel=1e-12)
+    assert late.global_weight > 0.0
+    with pytest.raises(ValueError, match="decay_start must be >= 0"):
+        small_model(dual_critic=True, decay_start=-1)
+
     plain = small_model(dual_critic=False)
     before = [p.detach().clone() for p in plain.policy.local_critic.parameters()]
     plain.learn(400)
@@ -582,20 +591,30 @@ def test_state_noise_is_unit_gaussian_a_function_of_the_state_and_shared_by_a_gr
     assert np.allclose(flat.sample(np.full((2, 16), 7.0)), 0.0)  # features all shared: nothing left to perturb
     with pytest.raises(ValueError, match="whole number of groups"):
         StateNoise(5, 2, 16, 3, steps=25)
+    rel = StateNoise(4, 2, 16, 3, steps=25, seed=3, centre="group")
+    pair = rng.standard_normal((4, 16))
+    eps = rel.sample(pair)  # in a group of two the centred features are opposite: so are the deviations
+    np.testing.assert_allclose(eps[0], -eps[1])
+    np.testing.assert_allclose(eps[2], -eps[3])
+    assert not np.allclose(np.abs(eps[0]), np.abs(eps[2]))  # each group its own matrix
+    np.testing.assert_allclose(rel.sample(pair + 3.0), eps)  # what the whole group shares does not count
+    with pytest.raises(ValueError, match="centre must be"):
+        StateNoise(4, 1, 16, 3, steps=25, centre="group")
 
 
-@pytest.mark.parametrize("mode", ["agent", "copy"])
+@pytest.mark.parametrize("mode", ["agent", "copy", "relative"])
 def test_noise_state_drives_the_rollout_actions(mode: str) -> None:
     """With ``noise_state`` each stored action is ``tanh(mean + std * eps)``, ``eps`` the state noise of the
     actor's last hidden layer for the slot's group (one per agent, or one per env copy of N agents)."""
     model = small_model(dual_critic=True, noise_state=mode, learning_starts=30, buffer_size=1000)
     model.learn(90)
     noise = model._noise
-    assert isinstance(noise, StateNoise) and noise.group_size == (3 if mode == "copy" else 1)
+    assert isinstance(noise, StateNoise) and noise.group_size == (1 if mode == "agent" else 3)
+    assert noise.centre == ("group" if mode == "relative" else "running")
     obs = model.policy.obs_to_tensor(model._last_obs)[0]
     with th.no_grad():
         z, mean, log_std = model.policy.action_latent(obs)
-    state = (noise.rng.bit_generator.state, noise.weights.copy(), noise.t.copy(), noise.mean.copy())
+    state = copy.deepcopy((noise.rng.bit_generator.state, noise.weights, noise.t, noise.mean))
     eps = noise.sample(z.numpy())
     noise.rng.bit_generator.state, noise.weights, noise.t, noise.mean = state  # the rollout draws it again
     want = th.tanh(mean + log_std.exp() * th.as_tensor(eps, dtype=mean.dtype)).numpy()

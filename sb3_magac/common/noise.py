@@ -66,23 +66,33 @@ class StateNoise:
     episode), so an agent deviates from its policy the same way wherever it sees the same thing: a randomly
     perturbed policy. With ``group_size = N`` (one group per env copy) the agents of a copy share ``W``: they
     follow one perturbed shared policy, a joint deviation, where ``group_size = 1`` perturbs each agent
-    alone. ``sample(z)`` gives ``(slots, action_dim)``; ``reset(mask)`` redraws the matrices of the groups
-    with a masked slot at their next sample."""
+    alone. With ``centre="group"`` the features are taken less their mean over the slot's group instead (how
+    what an agent sees differs from what its teammates see): the group's deviations then differ by agent and
+    sum to zero before ``W`` (complementary moves, not one shared drift). ``sample(z)`` gives ``(slots,
+    action_dim)``; ``reset(mask)`` redraws the matrices of the groups with a masked slot at their next
+    sample."""
 
     def __init__(self, slots: int, group_size: int, latent_dim: int, action_dim: int, steps: int,
-                 seed: int | None = None, momentum: float = 0.01) -> None:
+                 seed: int | None = None, momentum: float = 0.01, centre: str = "running") -> None:
         if group_size < 1 or slots % group_size:
             raise ValueError(f"{slots} slots are not a whole number of groups of {group_size}")
-        self.group_size, self.steps, self.momentum = group_size, steps, momentum
+        if centre not in ("running", "group") or (centre == "group" and group_size == 1):
+            raise ValueError(f"centre must be 'running' or 'group' (with groups of more than one slot), got "
+                             f"{centre!r} with group_size={group_size}")
+        self.group_size, self.steps, self.momentum, self.centre = group_size, steps, momentum, centre
         self.rng = np.random.default_rng(seed)
         self.weights = np.zeros((slots // group_size, latent_dim, action_dim))
         self.t = np.full(slots // group_size, steps)  # every group draws its first matrix on the first sample
         self.mean: np.ndarray | None = None  # the running mean of the features, set by the first sample
 
     def sample(self, z: np.ndarray) -> np.ndarray:
-        step_mean = z.mean(axis=0)
-        self.mean = step_mean if self.mean is None else self.mean + self.momentum * (step_mean - self.mean)
-        phi = z - self.mean
+        if self.centre == "group":
+            groups = z.reshape(-1, self.group_size, z.shape[1])
+            phi = (groups - groups.mean(axis=1, keepdims=True)).reshape(z.shape)
+        else:
+            step_mean = z.mean(axis=0)
+            self.mean = step_mean if self.mean is None else self.mean + self.momentum * (step_mean - self.mean)
+            phi = z - self.mean
         fresh = self.t >= self.steps
         if fresh.any():
             self.weights[fresh] = self.rng.standard_normal((int(fresh.sum()),) + self.weights.shape[1:])

@@ -20,7 +20,7 @@ from .policies import GraphPolicy
 
 GLOBAL_REWARDS = ("team", "reward")
 LOCAL_BATCHES = ("joint", "per_agent")
-NOISE_STATES = ("off", "agent", "copy")
+NOISE_STATES = ("off", "agent", "copy", "relative")
 
 
 def td_loss(q: th.Tensor, y: th.Tensor, expectile: float = 0.5) -> th.Tensor:
@@ -96,8 +96,13 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         ``phi`` less its running mean, ``W`` a Gaussian matrix held for an episode: each agent follows a
         randomly perturbed policy. ``"agent"`` draws a ``W`` per agent; ``"copy"`` one per env copy, shared by
         its N agents, so that they deviate together, as one perturbed shared policy (a joint move that
-        independent noise rarely makes). Default ``"off"``: SB3's sampling; not with ``noise_beta``. The
-        update (eqs. 9-16) is unchanged; the noise is not saved.
+        independent noise rarely makes); ``"relative"`` shares ``W`` too but reads each agent's ``phi`` less
+        the mean ``phi`` of its copy's agents, so that their deviations are complementary (they sum to zero
+        before ``W``: one agent's move one way goes with another's the other way). Default ``"off"``: SB3's
+        sampling; not with ``noise_beta``. The update (eqs. 9-16) is unchanged; the noise is not saved.
+    :param decay_start: not the paper's, an option: gradient steps for which eq. 12's decay waits, ``w2``
+        held at 1 (the actor on the local critic alone, the global critic trained beside it); from then on
+        ``w2 <- w2 * decay`` as in the paper. Default 0: the paper's schedule from the first step.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"GraphPolicy": GraphPolicy}
@@ -112,7 +117,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                  dual_critic: bool = False, decay: float = 0.999, global_reward: str = "team",
                  detach_others: bool = False, local_batch: str = "joint", train_global_critic: bool = True,
                  critic_expectile: float = 0.5, noise_beta: float = 0.0, noise_steps: int = 25,
-                 noise_state: str = "off", target_update_interval: int = 1,
+                 noise_state: str = "off", decay_start: int = 0, target_update_interval: int = 1,
                  policy_kwargs: dict[str, Any] | None = None,
                  stats_window_size: int = 100, tensorboard_log: str | None = None, verbose: int = 0,
                  seed: int | None = None, device: th.device | str = "auto", _init_setup_model: bool = True) -> None:
@@ -130,6 +135,10 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
             raise ValueError(f"critic_expectile must be in (0, 1) (the expectile of the TD targets each critic "
                              f"learns), got {critic_expectile}; 0.5 is the paper's squared error, above it optimistic")
         self.critic_expectile = critic_expectile
+        if decay_start < 0:
+            raise ValueError(f"decay_start must be >= 0 (gradient steps before eq. 12's decay starts), got "
+                             f"{decay_start}")
+        self.decay_start = decay_start
         if noise_beta < 0.0 or noise_steps < 1:
             raise ValueError(f"noise_beta must be >= 0 (0 white, 1 pink, 2 red) and noise_steps >= 1 (the episode "
                              f"length), got noise_beta={noise_beta}, noise_steps={noise_steps}")
@@ -219,10 +228,12 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
             if not isinstance(self._noise, ColoredNoise) or self._noise.buffer.shape[:2] != (n_envs, action_dim):
                 self._noise = ColoredNoise(self.noise_beta, self.noise_steps, n_envs, action_dim, seed=self.seed)
             return self._noise.sample()
-        group = self.policy.n_agents if self.noise_state == "copy" else 1
+        group = 1 if self.noise_state == "agent" else self.policy.n_agents
         if not isinstance(self._noise, StateNoise) or self._noise.weights.shape != (n_envs // group, z.shape[1],
                                                                                       action_dim):
-            self._noise = StateNoise(n_envs, group, z.shape[1], action_dim, self.noise_steps, seed=self.seed)
+            centre = "group" if self.noise_state == "relative" else "running"
+            self._noise = StateNoise(n_envs, group, z.shape[1], action_dim, self.noise_steps, seed=self.seed,
+                                     centre=centre)
         return self._noise.sample(z)
 
     def _store_transition(self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray,
@@ -321,7 +332,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                 actor_loss.backward()
             p.actor_optimizer.step()
 
-            if self.dual_critic:  # eq. 12: w2 <- w2 * decay, w1 = 1 - w2
+            if self.dual_critic and self._n_updates + step >= self.decay_start:  # eq. 12: w2 <- w2 * decay
                 self.local_weight *= self.decay
             if step % self.target_update_interval == 0:
                 polyak_update(p.encoder.parameters(), p.encoder_target.parameters(), self.tau)
