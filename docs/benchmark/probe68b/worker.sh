@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# usage: worker.sh <queue file>   pops "<budget>:<arm>:<settings, comma-separated>:<seed>" lines (under flock) and runs each
+# usage: worker.sh <queue file>   pops "<budget>|<arm>|<settings, comma-separated>|<seed>" lines (under flock) and runs each
 # from /work/p68b; budget 1000: -n 75000 (stage 1), 5000: -n 375000 (stage 2). Logs beside the runs.
 cd /work/p68b
 queue="$1"
@@ -7,7 +7,7 @@ out=docs/benchmark/probe68b
 while true; do
   job=$(flock "$queue.lock" bash -c 'head -n1 "$0"; sed -i 1d "$0"' "$queue")
   [ -z "$job" ] && break
-  IFS=: read -r budget arm spec seed <<< "$job"; IFS=, read -r -a settings <<< "$spec"
+  IFS="|" read -r budget arm spec seed <<< "$job"; IFS=, read -r -a settings <<< "$spec"
   echo "$(date -u +%T) start $arm-s$seed" >> $out/queue.log
   start=$(date +%s)
   if [ "$budget" = 1000 ]; then
