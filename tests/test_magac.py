@@ -625,3 +625,6 @@ def test_noise_state_drives_the_rollout_actions(mode: str) -> None:
         small_model(noise_state="joint")
     with pytest.raises(ValueError, match="two kinds of exploration noise"):
         small_model(noise_state=mode, noise_beta=1.0)
+    if mode == "relative":  # one agent a copy has no teammates to centre on
+        with pytest.raises(ValueError, match="at least two agents a copy"):
+            MAGAC("GraphPolicy", make_vec_env("cover-1", n_envs=1), noise_state=mode)

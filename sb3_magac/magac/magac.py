@@ -170,6 +170,10 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                              "use GraphPolicy with n_graph_layers=0 (the global critic's graph, critic_graph_layers, "
                              "stays) or local_batch='joint'")
         self._check_global_critic_unread(hint=True)
+        if self.noise_state == "relative" and self.policy.n_agents < 2:
+            raise ValueError("noise_state='relative' centres each agent's features on its env copy's mean, which "
+                             f"needs at least two agents a copy (this env has {self.policy.n_agents}): use "
+                             "noise_state='agent' or 'copy'")
 
     def _global_critic_readers(self) -> list[str]:
         """What reads ``Q_g`` or is trained through eq. 15: empty where the global critic is dead weight."""
