@@ -75,8 +75,8 @@ class MAACActor(GraphActor):
         self.encoder = ClassEncoder(class_obs_dims, 0, hidden_dim, activation_fn)
         self.class_index: ClassIndex = None  # set by MAACPolicy.set_agent_layout
 
-    def _params(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        return super()._params(self.encoder(obs, class_index=self.class_index))
+    def latent_params(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        return super().latent_params(self.encoder(obs, class_index=self.class_index))
 
 
 class AttentionQ(nn.Module):

@@ -305,14 +305,10 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         return self.actor(self._actor_input(observation), deterministic=deterministic).reshape(
             -1, self.actor.mu.out_features)
 
-    def action_params(self, observation: PyTorchObs) -> tuple[th.Tensor, th.Tensor]:
-        """The squashed Gaussian's mean and log std before the tanh, ``(slots, A)`` each, for the slots'
-        observations: ``tanh(mean + exp(log_std) * eps)`` is the policy's action for a noise ``eps``."""
-        return self.actor._params(self._actor_input(observation))
-
     def action_latent(self, observation: PyTorchObs) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-        """``action_params`` with the actor's last hidden layer ``z`` first, ``(slots, hidden)``: the features
-        of the state-dependent exploration noise (``MAGAC(noise_state=...)``)."""
+        """For the slots' observations: the actor's last hidden layer ``z``, ``(slots, hidden)`` (the features of
+        ``MAGAC(noise_state=...)``'s noise), and the squashed Gaussian's mean and log std before the tanh,
+        ``(slots, A)`` each: ``tanh(mean + exp(log_std) * eps)`` is the policy's action for a noise ``eps``."""
         return self.actor.latent_params(self._actor_input(observation))
 
     def set_training_mode(self, mode: bool) -> None:
