@@ -4,7 +4,7 @@
         [--gains 5:1 10:2 15:3] [--agents 2] [--landmarks 3]
 
 Each agent steers to one landmark with the PD force of ``formation_scripted.py`` (``kp * (target - p) -
-kd * v``, clipped to the action box), the landmark chosen afresh every step by one of four laws:
+kd * v``, clipped to the action box), the landmark chosen afresh every step by one of five laws:
 ``hungarian`` matches all agents to all landmarks (it sees the whole world: REFERENCE.md's scripted bar);
 ``nearest`` takes the agent's nearest landmark (no coordination); ``local`` sees only what the zoo's
 fixed-size observation of cover-10 holds (``num_agent_neighbors`` nearest agents and
@@ -12,11 +12,12 @@ fixed-size observation of cover-10 holds (``num_agent_neighbors`` nearest agents
 agents it sees to the landmarks it sees (Hungarian; the distances between them follow from the relative
 positions it observes) and takes its own match; ``local-yield`` takes its nearest visible landmark that no
 visible agent is nearer to, else its nearest; ``local-2hop`` is ``local`` over what one round of messages
-from the agents it sees would add (those agents, the agents and landmarks they see, the matching over all of
-them), what a graph layer over each agent's observed neighbours could carry at best. The score is the one every table reports (cover: team +
-individual, summed from the wrapped env's ``score`` over the agents and the 25 steps), over ``--episodes``
-seeded episodes, mean and 95% CI over episodes (the tables' Student-t). A scripted law is a lower bound on
-what its inputs allow, not a ceiling.
+from the agents it sees would add (those agents, the agents and landmarks they see, the matching over all
+of them): the information a graph layer over each agent's observed neighbours could carry. Where the view
+is the whole world (cover-3 with the defaults) the local laws are ``hungarian``. The score is the one
+every table reports (cover: team + individual, summed from the wrapped env's ``score`` over the agents and
+the 25 steps), over ``--episodes`` seeded episodes, mean and 95% CI over episodes (the tables'
+Student-t). A scripted law is a lower bound on what its inputs allow, not a ceiling.
 """
 
 from __future__ import annotations
