@@ -32,11 +32,12 @@ def matched_ring(pos: np.ndarray, center: np.ndarray, radius: float, turns: Sequ
     return best[1]
 
 
-def scripted_steps(env_id: str, episodes: int, forces: Forces, seed: int = 0) -> Iterator[tuple[int, dict]]:
+def scripted_steps(env_id: str, episodes: int, forces: Forces, seed: int = 0,
+                   env_kwargs: Mapping[str, Any] | None = None) -> Iterator[tuple[int, dict]]:
     """``(episode, infos)`` for every step of ``episodes`` episodes (env seeds ``seed``, ``seed + 1``, ...)
     when every learning agent takes ``planar_action`` of its force; ``infos`` by agent name (the wrapped
     env's ``score``, ``individual_reward``, ...)."""
-    env = make_parallel_env(env_id)
+    env = make_parallel_env(env_id, **dict(env_kwargs or {}))
     world = env.unwrapped.world
     for ep in range(episodes):
         env.reset(seed=seed + ep)
@@ -46,10 +47,11 @@ def scripted_steps(env_id: str, episodes: int, forces: Forces, seed: int = 0) ->
             yield ep, infos
 
 
-def scripted_scores(env_id: str, episodes: int, forces: Forces, seed: int = 0) -> np.ndarray:
+def scripted_scores(env_id: str, episodes: int, forces: Forces, seed: int = 0,
+                    env_kwargs: Mapping[str, Any] | None = None) -> np.ndarray:
     """The score of each of ``episodes`` episodes (``scripted_steps``): the wrapped env's ``score`` summed
     over the agents and steps, as every table here reports it."""
     scores = np.zeros(episodes)
-    for ep, infos in scripted_steps(env_id, episodes, forces, seed):
+    for ep, infos in scripted_steps(env_id, episodes, forces, seed, env_kwargs):
         scores[ep] += sum(info["score"] for info in infos.values())
     return scores

@@ -17,7 +17,8 @@ predator takes the nearest (``nearest``) or the prey of a balanced Hungarian mat
 predator k of the matching's order to prey k mod M). The score is the one every table reports (tag: the
 predators' summed mpe2 rewards, +10 for every predator-prey contact), summed from the wrapped env's
 ``score`` over the predators and the 25 steps, over ``--episodes`` seeded episodes (the prey's random
-actions seeded by the env), mean and 95% CI over episodes (the tables' Student-t).
+actions seeded by the env), mean and 95% CI over episodes (the tables' Student-t). ``--prey flee`` plays
+them against the scripted prey that runs from the nearest predator (``FleePolicy``) instead.
 """
 
 from __future__ import annotations
@@ -94,9 +95,10 @@ def surround_slots(pred: np.ndarray, prey: np.ndarray, k: np.ndarray, radius: fl
     return goal
 
 
-def episode_scores(env_id: str, episodes: int, forces: Controller, seed: int) -> np.ndarray:
-    """The score of each of ``episodes`` episodes (seeds ``seed``, ``seed + 1``, ...) under ``forces``."""
-    return scripted_scores(env_id, episodes, lambda world: predator_forces(world, forces), seed)
+def episode_scores(env_id: str, episodes: int, forces: Controller, seed: int, prey: str = "random") -> np.ndarray:
+    """The score of each of ``episodes`` episodes (seeds ``seed``, ``seed + 1``, ...) under ``forces``,
+    against the scripted ``prey`` (the env's ``prey`` kwarg)."""
+    return scripted_scores(env_id, episodes, lambda world: predator_forces(world, forces), seed, {"prey": prey})
 
 
 def predator_forces(world: Any, forces: Controller) -> dict[str, np.ndarray]:
@@ -117,17 +119,19 @@ def main() -> None:
     parser.add_argument("--gains", nargs="+", default=["10:2"], help="track's kp:kd pairs")
     parser.add_argument("--standoffs", nargs="+", type=float, default=[0.0, 0.1], help="stop this short of the prey")
     parser.add_argument("--assign", nargs="+", default=["nearest"], choices=["nearest", "split"])
+    parser.add_argument("--prey", default="random", choices=["random", "flee"], help="the scripted prey")
     args = parser.parse_args()
     if not args.env.startswith("tag-"):
         parser.error(f"--env must be a tag-PvQ id, got {args.env!r}")
-    print(f"| law | assign | kp:kd | standoff | {args.env} score ({args.episodes} episodes) |\n|---|---|---|---:|---|")
+    title = f"{args.env} score ({args.episodes} episodes, {args.prey} prey)"
+    print(f"| law | assign | kp:kd | standoff | {title} |\n|---|---|---|---:|---|")
     for assign in args.assign:
         for law in args.laws:
             for gains in args.gains if law == "track" else ["-"]:
                 for standoff in args.standoffs:
                     kp, kd = (float(x) for x in gains.split(":")) if gains != "-" else (0.0, 0.0)
                     forces = controller(law, assign, standoff, kp, kd)
-                    s = episode_scores(args.env, args.episodes, forces, args.seed)
+                    s = episode_scores(args.env, args.episodes, forces, args.seed, args.prey)
                     row = f"| {law} | {assign} | {gains} | {standoff:g} |"
                     print(f"{row} {s.mean():.2f} ± {confidence_interval(s):.2f} |", flush=True)
 
