@@ -218,15 +218,15 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
             return super()._sample_action(learning_starts, action_noise, n_envs)
         with th.no_grad():
             z, mean, log_std = self.policy.action_latent(self.policy.obs_to_tensor(self._last_obs)[0])
-            eps = th.as_tensor(self._exploration_noise(z.cpu().numpy(), n_envs), dtype=mean.dtype,
-                               device=mean.device)
+            eps = th.as_tensor(self._exploration_noise(z, n_envs), dtype=mean.dtype, device=mean.device)
             scaled = th.tanh(mean + log_std.exp() * eps).cpu().numpy()
         if action_noise is not None:
             scaled = np.clip(scaled + action_noise(), -1, 1)
         return self.policy.unscale_action(scaled), scaled
 
-    def _exploration_noise(self, z: np.ndarray, n_envs: int) -> np.ndarray:
-        """The option's ``eps``, ``(n_envs, A)``, for the slots' actor features ``z``."""
+    def _exploration_noise(self, z: th.Tensor, n_envs: int) -> np.ndarray:
+        """The option's ``eps``, ``(n_envs, A)``, for the slots' actor features ``z`` (read by the state noise
+        only, so colored noise copies nothing off the device)."""
         action_dim = self.action_space.shape[0]
         if self.noise_state == "off":
             if not isinstance(self._noise, ColoredNoise) or self._noise.buffer.shape[:2] != (n_envs, action_dim):
@@ -238,7 +238,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
             centre = "group" if self.noise_state == "relative" else "running"
             self._noise = StateNoise(n_envs, group, z.shape[1], action_dim, self.noise_steps, seed=self.seed,
                                      centre=centre)
-        return self._noise.sample(z)
+        return self._noise.sample(z.cpu().numpy())
 
     def _store_transition(self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray,
                           dones: np.ndarray, infos: list[dict[str, Any]]) -> None:
