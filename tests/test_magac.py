@@ -16,7 +16,13 @@ import torch as th
 from helpers import PO, fixed_batch, seeded_model
 
 from sb3_magac import MAGAC, MASAC
-from sb3_magac.common.graph import AttentionAggregation, aggregate_edges, aggregate_others
+from sb3_magac.common.graph import (
+    AttentionAggregation,
+    GraphLayer,
+    aggregate_edges,
+    aggregate_others,
+    nearest_neighbors,
+)
 from sb3_magac.common.noise import StateNoise, colored_noise
 from sb3_magac.magac.magac import td_loss
 from sb3_magac.magac.policies import GlobalCritic
@@ -70,6 +76,45 @@ def test_attention_weights_the_others_and_reduces_to_the_mean() -> None:
         AttentionAggregation(6, 4)
 
 
+def test_nearest_neighbors_graph() -> None:
+    """``graph_neighbors``: each node's k nearest others, nearest first; with k = N - 1 every aggregation is
+    the complete graph's, with k < N a node's output does not read the nodes outside its neighbourhood."""
+    pos = th.tensor([[[0.0, 0.0], [1.0, 0.0], [3.0, 0.0], [0.0, -0.5]]])
+    assert nearest_neighbors(pos, 2).tolist() == [[[3, 1], [0, 3], [1, 0], [0, 1]]]
+    assert nearest_neighbors(pos, 9).shape == (1, 4, 3)  # k above N - 1: every other node
+    assert nearest_neighbors(pos[:, :1], 2).shape == (1, 1, 0)
+    th.manual_seed(0)
+    h, positions = th.randn(3, 5, 8), th.randn(3, 5, 2)
+    for how in ("mean", "sum", "max", "edge", "attention"):
+        layer = GraphLayer(8, 8, th.nn.ReLU, how, attention_heads=2)
+        full = nearest_neighbors(positions, 4)
+        assert th.allclose(layer(h, neighbors=full), layer(h), atol=1e-5), how
+        near = nearest_neighbors(positions, 1)
+        out = layer(h, neighbors=near)
+        keep = th.zeros(3, 5, dtype=th.bool)
+        keep[:, 0] = True
+        keep[th.arange(3), near[:, 0, 0]] = True  # node 0 and its neighbour stay, the other three move
+        moved = th.where(keep.unsqueeze(-1), h, h + 5.0)
+        assert th.allclose(layer(moved, neighbors=near)[:, 0], out[:, 0], atol=1e-5), how
+        nudged = h.clone()
+        nudged[th.arange(3), near[:, 0, 0]] += 5.0  # node 0's neighbour: its output moves
+        assert not th.allclose(layer(nudged, neighbors=near)[:, 0], out[:, 0], atol=1e-3), how
+        lone = layer(h[:, :1], neighbors=nearest_neighbors(positions[:, :1], 1))
+        assert th.allclose(lone, layer(h[:, :1]))  # no neighbour: zeros aggregated, as a lone node's
+
+
+def test_graph_neighbors_is_checked() -> None:
+    """Bad ``graph_neighbors`` / ``position_slice`` values name the fix; MASAC, with no graph, refuses it."""
+    for bad, match in (({"graph_neighbors": 0}, "graph_neighbors must be a whole number >= 1"),
+                       ({"graph_neighbors": True}, "graph_neighbors must be a whole number >= 1"),
+                       ({"graph_neighbors": 2, "position_slice": [2, 99]}, r"position_slice must be .*\[2, 4\]"),
+                       ({"graph_neighbors": 2, "position_slice": [3, 3]}, "position_slice must be")):
+        with pytest.raises(ValueError, match=match):
+            small_model(policy_kwargs={**SMALL, **bad})
+    with pytest.raises(ValueError, match="MASAC has no graph to restrict"):
+        seeded_model(MASAC, "MASACPolicy", {**SMALL, "graph_neighbors": 2})
+
+
 def test_attention_global_critic_is_equivariant_and_reads_the_others_actions() -> None:
     th.manual_seed(0)
     critic = GlobalCritic(8, 2, [16, 16], th.nn.ReLU, n_critics=2, n_layers=1, aggregation="attention",
@@ -103,7 +148,8 @@ def test_detach_others_sends_the_actor_gradient_to_the_own_action_only(critic: s
 @pytest.mark.parametrize("extra", [{"aggregation": "mean"}, {"aggregation": "max"}, {"aggregation": "sum"},
                                    {"aggregation": "attention", "n_graph_layers": 2},
                                    {"aggregation": "edge", "n_graph_layers": 2},
-                                   {"skip": True, "residual": True}, {"encoder_mode": "separate"}])
+                                   {"skip": True, "residual": True}, {"encoder_mode": "separate"},
+                                   {"aggregation": "edge", "n_graph_layers": 2, "graph_neighbors": 1}])
 def test_permutation_equivariance(extra: dict) -> None:
     model = small_model(policy_kwargs={**SMALL, **extra})
     obs = np.random.default_rng(0).normal(scale=3.0, size=(2 * 3, model.observation_space.shape[0])).astype(np.float32)
@@ -116,7 +162,8 @@ def test_permutation_equivariance(extra: dict) -> None:
 
 
 @pytest.mark.parametrize("extra", [{}, {"critic_aggregation": "attention", "critic_graph_layers": 2,
-                                        "encoder_mode": "separate"}])
+                                        "encoder_mode": "separate"},
+                                   {"n_graph_layers": 1, "aggregation": "edge", "graph_neighbors": 2}])
 def test_size_independent_parameters_and_transfer(tmp_path, extra: dict) -> None:
     kw = {"policy_kwargs": {**SMALL, **extra}, "env_kwargs": PO}
     counts = [sum(p.numel() for p in small_model(f"cover-{n}", **copy.deepcopy(kw)).policy.parameters())
@@ -128,6 +175,7 @@ def test_size_independent_parameters_and_transfer(tmp_path, extra: dict) -> None
     loaded = MAGAC.load(tmp_path / "c3.zip", env=make_vec_env("cover-6", n_envs=2, seed=1, **PO))
     assert loaded.num_agents == 6 and loaded.replay_buffer.n_agents == 6
     assert loaded.policy.critic_aggregation == extra.get("critic_aggregation")  # the zip keeps the options
+    assert loaded.policy.graph_neighbors == extra.get("graph_neighbors")
     obs6 = loaded.env.reset()
     a6, _ = loaded.predict(obs6, deterministic=True)
     assert a6.shape == (12, 5)

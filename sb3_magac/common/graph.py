@@ -4,7 +4,9 @@ Everything here works on joint tensors ``(B, N, ...)``: B samples (env copies) o
 depends on N. The fixed aggregations build no N x N tensor: aggregating over the *other* agents is O(N)
 (``(sum - self) / (N - 1)`` for the mean; a top-2 for the max). ``"attention"`` (an option, not the
 paper's) weighs the others by a learned softmax and ``"edge"`` (an option, not the paper's) passes each
-pair (i, j) through its own nonlinearity before the mean; both are O(N^2) per sample.
+pair (i, j) through its own nonlinearity before the mean; both are O(N^2) per sample. With
+``neighbors`` (an option, not the paper's: ``nearest_neighbors``), every aggregation reads only each
+node's k nearest others instead of all of them, O(N k) per sample after an N x N distance.
 """
 
 from __future__ import annotations
@@ -55,6 +57,47 @@ def aggregate_edges(senders: th.Tensor, receivers: th.Tensor, act: nn.Module) ->
         return th.zeros_like(senders)
     pairs = act(senders.unsqueeze(1) + receivers.unsqueeze(2))  # [b, i, j, H]
     return (pairs.sum(dim=2) - act(senders + receivers)) / (n - 1)
+
+
+def nearest_neighbors(positions: th.Tensor, k: int) -> th.Tensor:
+    """The graph over each node's ``k`` nearest other nodes: ``(B, N, P) -> (B, N, min(k, N - 1))`` indices j,
+    nearest first (Euclidean distance between the positions; equal distances by index).
+
+    Not the paper's (its graph joins every pair): an agent then hears only from the agents it would see
+    with mpe2's ``num_agent_neighbors=k``, as a message passed between neighbours in view.
+    """
+    n = positions.shape[1]
+    k = min(k, n - 1)
+    with th.no_grad():
+        dist = th.cdist(positions, positions).masked_fill(th.eye(n, dtype=th.bool, device=positions.device),
+                                                          float("inf"))
+        return dist.topk(k, dim=-1, largest=False, sorted=True).indices
+
+
+def gather_neighbors(x: th.Tensor, neighbors: th.Tensor) -> th.Tensor:
+    """Node j's row of ``x`` for every neighbour j of node i: ``(B, N, H), (B, N, k) -> (B, N, k, H)``."""
+    rows = th.arange(x.shape[0], device=x.device).view(-1, 1, 1)
+    return x[rows, neighbors]
+
+
+def aggregate_neighbors(messages: th.Tensor, neighbors: th.Tensor, how: str = "mean",
+                        receivers: th.Tensor | None = None, act: nn.Module | None = None) -> th.Tensor:
+    """``aggregate_others`` (``how``) or, with ``receivers`` and ``act``, ``aggregate_edges`` over each node's
+    neighbours alone (``nearest_neighbors``). ``(B, N, H) -> (B, N, H)``; a node without neighbours (k = 0)
+    receives zeros."""
+    if neighbors.shape[-1] == 0:
+        return th.zeros_like(messages)
+    m = gather_neighbors(messages, neighbors)  # [b, i, slot, H]
+    if receivers is not None:
+        assert act is not None, "an edge aggregation needs its activation"
+        return act(m + receivers.unsqueeze(2)).mean(dim=2)
+    if how == "mean":
+        return m.mean(dim=2)
+    if how == "sum":
+        return m.sum(dim=2)
+    if how == "max":
+        return m.amax(dim=2)
+    raise ValueError(f"unknown aggregation {how!r}; use one of {FIXED_AGGREGATIONS}")
 
 
 def mlp(in_dim: int, hidden: Sequence[int], out_dim: int | None, activation_fn: type[nn.Module]) -> nn.Sequential:
@@ -145,11 +188,19 @@ class AttentionAggregation(nn.Module):
         return w.permute(0, 3, 1, 2) if broadcast else w
 
     def forward(self, h: th.Tensor, messages: th.Tensor, broadcast: bool | None = None,
-                others: th.Tensor | None = None) -> th.Tensor:
-        """``AGG (B, N, H)``: queries from ``h``, keys from ``others`` (default ``h``), values ``messages``."""
+                others: th.Tensor | None = None, neighbors: th.Tensor | None = None) -> th.Tensor:
+        """``AGG (B, N, H)``: queries from ``h``, keys from ``others`` (default ``h``), values ``messages``;
+        with ``neighbors`` (``nearest_neighbors``) the softmax runs over each node's neighbours alone."""
         b, n, width = messages.shape
-        if n == 1:  # a lone node receives zeros, as with the fixed aggregations
+        if n == 1 or (neighbors is not None and neighbors.shape[-1] == 0):  # a lone node receives zeros
             return th.zeros_like(messages)
+        if neighbors is not None:
+            q = self._heads(self.query(h)).unsqueeze(2)  # [b, i, 1, head, d]
+            keys = gather_neighbors(self.key(h if others is None else others), neighbors)
+            k = keys.view(b, n, -1, self.n_heads, self.head_dim)  # [b, i, slot, head, d]
+            w = th.softmax((q * k).sum(-1) / math.sqrt(self.head_dim), dim=2)  # [b, i, slot, head]
+            m = gather_neighbors(messages, neighbors).view(b, n, -1, self.n_heads, self.head_dim)
+            return (w.unsqueeze(-1) * m).sum(2).reshape(b, n, width)
         broadcast = self._broadcast(n, broadcast)
         w, m = self._scores_weights(h, broadcast, others), self._heads(messages)  # m: (B, N, heads, d)
         out = (w.unsqueeze(-1) * m.unsqueeze(1)).sum(2) if broadcast else (w @ m.transpose(1, 2)).transpose(1, 2)
@@ -179,13 +230,18 @@ class GraphLayer(nn.Module):
         self.attention = AttentionAggregation(in_dim, attention_heads) if aggregation == "attention" else None
         self.W_u = nn.Linear(in_dim, in_dim, bias=False) if aggregation == "edge" else None  # the receiver's term
 
-    def forward(self, h: th.Tensor, detach_others: bool = False) -> th.Tensor:
+    def forward(self, h: th.Tensor, detach_others: bool = False, neighbors: th.Tensor | None = None) -> th.Tensor:
         """One round. With ``detach_others`` the messages (and attention keys) read ``h.detach()``: node i's
-        output then carries a gradient to its own input ``h_i`` only."""
+        output then carries a gradient to its own input ``h_i`` only. With ``neighbors``
+        (``nearest_neighbors``, ``(B, N, k)``) node i aggregates its k neighbours' messages, not all others'."""
         src = h.detach() if detach_others else h
         messages = self.W_v(src)
         if self.attention is not None:
-            agg = self.attention(h, messages, others=src)
+            agg = self.attention(h, messages, others=src, neighbors=neighbors)
+        elif neighbors is not None:
+            edge = self.W_u is not None
+            agg = aggregate_neighbors(messages, neighbors, self.aggregation, self.W_u(h) if edge else None,
+                                      self.act if edge else None)
         elif self.W_u is not None:
             agg = aggregate_edges(messages, self.W_u(h), self.act)
         else:
@@ -203,9 +259,9 @@ class GraphStateEncoder(nn.Module):
         self.layers = nn.ModuleList(GraphLayer(dim, dim, activation_fn, aggregation, residual, attention_heads)
                                     for _ in range(n_layers))
 
-    def forward(self, h: th.Tensor) -> th.Tensor:
+    def forward(self, h: th.Tensor, neighbors: th.Tensor | None = None) -> th.Tensor:
         for layer in self.layers:
-            h = layer(h)
+            h = layer(h, neighbors=neighbors)
         return h
 
 
@@ -223,13 +279,36 @@ def orthogonal_init(module: nn.Module, gain: float = 2**0.5) -> None:
                 nn.init.zeros_(m.bias)
 
 
+def check_graph_neighbors(graph_neighbors: int | None, position_slice: Sequence[int],
+                          class_obs_dims: Sequence[int]) -> None:
+    """``StateEncoder``'s neighbour graph: k a whole number >= 1 (or None, the complete graph), and the
+    position slice ``[start, stop)`` inside every class's observation."""
+    if graph_neighbors is not None and (isinstance(graph_neighbors, bool) or not isinstance(graph_neighbors, int)
+                                        or graph_neighbors < 1):
+        raise ValueError(f"graph_neighbors must be a whole number >= 1 (each agent's k nearest agents) or None "
+                         f"(every other agent, the paper's graph), got {graph_neighbors!r}")
+    ok = (len(position_slice) == 2 and all(isinstance(i, int) and not isinstance(i, bool) for i in position_slice)
+          and 0 <= position_slice[0] < position_slice[1] <= min(class_obs_dims))
+    if not ok:
+        raise ValueError(f"position_slice must be [start, stop) of the agent's own position in its observation, "
+                         f"inside every class's observation (sizes {list(class_obs_dims)}), got "
+                         f"{list(position_slice)}; mpe2's observations start [velocity (2), position (2)]: [2, 4]")
+
+
 class StateEncoder(nn.Module):
-    """Figure 2's front end: observation encoder (eq. 8) then graph state encoder (Algorithm 1)."""
+    """Figure 2's front end: observation encoder (eq. 8) then graph state encoder (Algorithm 1).
+
+    With ``graph_neighbors=k`` (an option, not the paper's) the graph joins each agent to its k nearest
+    agents only, by the positions at ``position_slice`` of the raw observations (``nearest_neighbors``).
+    """
 
     def __init__(self, class_obs_dims: Sequence[int], hidden_dim: int, n_graph_layers: int,
                  activation_fn: type[nn.Module], aggregation: str, init: str = "orthogonal",
-                 residual: bool = False, skip: bool = False, attention_heads: int = 4) -> None:
+                 residual: bool = False, skip: bool = False, attention_heads: int = 4,
+                 graph_neighbors: int | None = None, position_slice: Sequence[int] = (2, 4)) -> None:
         super().__init__()
+        check_graph_neighbors(graph_neighbors, position_slice, class_obs_dims)
+        self.graph_neighbors, self.position_slice = graph_neighbors, tuple(position_slice)
         self.obs_encoder = ObservationEncoder(class_obs_dims, hidden_dim, activation_fn)
         self.graph = GraphStateEncoder(hidden_dim, n_graph_layers, activation_fn, aggregation, residual,
                                        attention_heads)
@@ -243,7 +322,11 @@ class StateEncoder(nn.Module):
     def forward(self, obs: th.Tensor, class_index: Sequence[th.Tensor] | None = None) -> th.Tensor:
         """``(B, N, D) -> (B, N, F)``: ``s_i``, or ``[h_i, s_i]`` with ``skip`` (F = 2H)."""
         h = self.obs_encoder(obs, class_index)
-        s = self.graph(h)
+        neighbors = None
+        if self.graph_neighbors is not None and len(self.graph.layers):
+            start, stop = self.position_slice
+            neighbors = nearest_neighbors(obs[..., start:stop], self.graph_neighbors)
+        s = self.graph(h, neighbors)
         return th.cat([h, s], dim=-1) if self.skip else s
 
 

@@ -21,6 +21,7 @@ from ..common.graph import (
     PerCriticEncoder,
     RawObservations,
     StateEncoder,
+    check_graph_neighbors,
     critic_inputs,
     mlp,
 )
@@ -162,6 +163,13 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         MASAC's: every agent's, concatenated), so the first layer of each critic sees ``[o_j, a_j]`` as
         SAC's does (the global critic's graph, if any, then mixes those embeddings); needs
         ``encoder_mode="separate"``: the encoder and its graph (K) are the actor's alone.
+    :param graph_neighbors: not the paper's, an option: the state encoder's graph (Algorithm 1) joins each
+        agent to its ``k`` nearest agents (by the positions at ``position_slice`` of the observations) instead
+        of every other agent: agent i aggregates the messages of the agents it sees with mpe2's
+        ``num_agent_neighbors=k``. ``None`` (default): the paper's complete graph. The global critic's action
+        graph (``critic_graph_layers``) stays complete.
+    :param position_slice: ``[start, stop)`` of the agent's own position in its observation (mpe2's
+        ``[velocity, position, ...]``: ``[2, 4]``); read only with ``graph_neighbors``.
     :param share_critic_layer: local critic k's first layer is global critic k's embedding of
         ``[s_j, a_j]`` (one layer trained by eqs. 14 and 16), as the critics' shared encoder is with
         ``critic_encoder=True`` but with the action inside; needs ``net_arch`` and the graph's global critic.
@@ -174,6 +182,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
                  critic_graph_layers: int = 1, encoder_init: str = "orthogonal", residual: bool = False,
                  skip: bool = False, critic_aggregation: str | None = None, attention_heads: int = 4,
                  share_critic_encoder: bool = True, critic_encoder: bool = True, share_critic_layer: bool = False,
+                 graph_neighbors: int | None = None, position_slice: Sequence[int] = (2, 4),
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None, use_sde: bool = False) -> None:
         super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
@@ -204,6 +213,8 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         self.critic_aggregation, self.attention_heads = critic_aggregation, attention_heads
         self.share_critic_encoder, self.critic_encoder = share_critic_encoder, critic_encoder
         self.share_critic_layer = share_critic_layer
+        check_graph_neighbors(graph_neighbors, position_slice, self.class_obs_dims)
+        self.graph_neighbors, self.position_slice = graph_neighbors, list(position_slice)
         action_dim = int(np.prod(action_space.shape))
 
         # the critics' (and, unless "separate", the actor's) encoder
@@ -246,7 +257,8 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         """The state encoder, ``(B, N, D) -> (B, N, H)`` with ``features_dim``: eq. 8 + Algorithm 1."""
         return StateEncoder(self.class_obs_dims, self.hidden_dim, self.n_graph_layers, self.activation_fn,
                             self.aggregation, init=self.encoder_init, residual=self.residual, skip=self.skip,
-                            attention_heads=self.attention_heads)
+                            attention_heads=self.attention_heads, graph_neighbors=self.graph_neighbors,
+                            position_slice=self.position_slice)
 
     def make_raw_observations(self) -> nn.Module:
         """What the critics read with ``critic_encoder=False``: the observations as they are."""
@@ -326,6 +338,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
                     residual=self.residual, skip=self.skip, critic_aggregation=self.critic_aggregation,
                     attention_heads=self.attention_heads, share_critic_encoder=self.share_critic_encoder,
                     critic_encoder=self.critic_encoder, share_critic_layer=self.share_critic_layer,
+                    graph_neighbors=self.graph_neighbors, position_slice=self.position_slice,
                     optimizer_class=self.optimizer_class,
                     optimizer_kwargs=self.optimizer_kwargs)
         return data

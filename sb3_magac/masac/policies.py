@@ -80,6 +80,9 @@ class MASACPolicy(GraphPolicy):
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, lr_schedule: Schedule,
                  n_agents: int = 1, **kwargs: Any) -> None:
         self.n_agents_fixed = int(n_agents)
+        if kwargs.get("graph_neighbors") is not None:
+            raise ValueError(f"graph_neighbors={kwargs['graph_neighbors']!r}: MASAC has no graph to restrict (its "
+                             "networks read every agent's observation, concatenated); drop it, or use MAGAC")
         kwargs.setdefault("n_graph_layers", 0)
         super().__init__(observation_space, action_space, lr_schedule, **kwargs)
 
