@@ -103,6 +103,29 @@ def test_nearest_neighbors_graph() -> None:
         assert th.allclose(lone, layer(h[:, :1]))  # no neighbour: zeros aggregated, as a lone node's
 
 
+def test_global_critic_on_the_nearest_agents_reads_their_actions_only() -> None:
+    """``critic_graph_neighbors=1``: ``Q_g(s_0, a)`` moves with the action of agent 0's nearest agent and not
+    with the third agent's; ``train()`` builds that graph from the batch (a short ``learn`` runs)."""
+    model = small_model(policy_kwargs={**SMALL, "critic_graph_layers": 1, "critic_aggregation": "edge",
+                                       "critic_graph_neighbors": 1})
+    p = model.policy
+    obs = th.as_tensor(model.env.reset(), dtype=th.float32).view(1, 3, -1)
+    graph = p.critic_neighbors(obs)
+    assert graph.shape == (1, 3, 1)
+    near = int(graph[0, 0, 0])
+    far = 3 - near  # agents 1 and 2: the one that is not agent 0's neighbour
+    with th.no_grad():
+        s, a = p.critic_features(obs), th.zeros(1, 3, 5)
+        q = p.global_critic(s, a, neighbors=graph)[:, 0, 0]
+        moved_far, moved_near = a.clone(), a.clone()
+        moved_far[0, far], moved_near[0, near] = 1.0, 1.0
+        assert th.allclose(p.global_critic(s, moved_far, neighbors=graph)[:, 0, 0], q)
+        assert not th.allclose(p.global_critic(s, moved_near, neighbors=graph)[:, 0, 0], q)
+        assert not th.allclose(p.global_critic(s, moved_far)[:, 0, 0], q)  # the complete graph reads it
+    model.learn(150)
+    assert model.logger.name_to_value["train/global_critic_loss"] > 0
+
+
 def test_graph_neighbors_is_checked() -> None:
     """Bad ``graph_neighbors`` / ``position_slice`` values name the fix; MASAC, with no graph, refuses it."""
     for bad, match in (({"graph_neighbors": 0}, "graph_neighbors must be a whole number >= 1"),
@@ -111,8 +134,11 @@ def test_graph_neighbors_is_checked() -> None:
                        ({"graph_neighbors": 2, "position_slice": [3, 3]}, "position_slice must be")):
         with pytest.raises(ValueError, match=match):
             small_model(policy_kwargs={**SMALL, **bad})
-    with pytest.raises(ValueError, match="MASAC has no graph to restrict"):
-        seeded_model(MASAC, "MASACPolicy", {**SMALL, "graph_neighbors": 2})
+    with pytest.raises(ValueError, match="critic_graph_neighbors must be a whole number >= 1"):
+        small_model(policy_kwargs={**SMALL, "critic_graph_neighbors": -1})
+    for key in ("graph_neighbors", "critic_graph_neighbors"):
+        with pytest.raises(ValueError, match=f"{key}=2: MASAC has no graph to restrict"):
+            seeded_model(MASAC, "MASACPolicy", {**SMALL, key: 2})
 
 
 def test_attention_global_critic_is_equivariant_and_reads_the_others_actions() -> None:
@@ -163,7 +189,8 @@ def test_permutation_equivariance(extra: dict) -> None:
 
 @pytest.mark.parametrize("extra", [{}, {"critic_aggregation": "attention", "critic_graph_layers": 2,
                                         "encoder_mode": "separate"},
-                                   {"n_graph_layers": 1, "aggregation": "edge", "graph_neighbors": 2}])
+                                   {"n_graph_layers": 1, "aggregation": "edge", "graph_neighbors": 2,
+                                    "critic_graph_neighbors": 2}])
 def test_size_independent_parameters_and_transfer(tmp_path, extra: dict) -> None:
     kw = {"policy_kwargs": {**SMALL, **extra}, "env_kwargs": PO}
     counts = [sum(p.numel() for p in small_model(f"cover-{n}", **copy.deepcopy(kw)).policy.parameters())
@@ -176,6 +203,7 @@ def test_size_independent_parameters_and_transfer(tmp_path, extra: dict) -> None
     assert loaded.num_agents == 6 and loaded.replay_buffer.n_agents == 6
     assert loaded.policy.critic_aggregation == extra.get("critic_aggregation")  # the zip keeps the options
     assert loaded.policy.graph_neighbors == extra.get("graph_neighbors")
+    assert loaded.policy.critic_graph_neighbors == extra.get("critic_graph_neighbors")
     obs6 = loaded.env.reset()
     a6, _ = loaded.predict(obs6, deterministic=True)
     assert a6.shape == (12, 5)

@@ -292,7 +292,8 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                 a_next, log_next = p.actor.action_log_prob(p.actor_features(next_obs))  # a' ~ pi(.|s'_i)
                 s_next = p.target_features(next_obs)
                 if train_g:  # eq. 16: y_g = r_g + gamma [min_k Qbar_g^k(s'_i, a') - alpha log pi(a'_i|s'_i)]
-                    q_g_next = p.global_critic_target(s_next, a_next).min(dim=0).values  # (B, N)
+                    q_g_next = p.global_critic_target(s_next, a_next, neighbors=p.critic_neighbors(next_obs))
+                    q_g_next = q_g_next.min(dim=0).values  # (B, N)
                     y_g = r_g + self._discount(data) * (1.0 - data.dones) * (q_g_next - alpha * log_next)
                 if self.dual_critic:
                     if local is not data:
@@ -305,8 +306,10 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
 
             # eq. 15 (global) and eq. 13 (local): squared TD errors (or expectile ones), one per twin critic
             critic_loss, tau_e = 0.0, self.critic_expectile
+            graph = p.critic_neighbors(obs)  # the global critic's graph (None: every other agent)
             if train_g:
-                critic_loss = global_loss = 0.5 * sum(td_loss(q, y_g, tau_e) for q in p.global_critic(s, actions))
+                q_g = p.global_critic(s, actions, neighbors=graph)
+                critic_loss = global_loss = 0.5 * sum(td_loss(q, y_g, tau_e) for q in q_g)
                 logs["global_critic_loss"].append(global_loss.item())
             if self.dual_critic:  # plain MAGAC: the local critic is neither trained nor used
                 local_loss = 0.5 * sum(td_loss(q, y_i, tau_e) for q in p.local_critic(s_l, local.actions))
@@ -323,7 +326,7 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
                 if a_pi is not None:
                     s_c, q_pi = s.detach(), th.zeros_like(log_pi)  # (B, N)
                     if self.global_weight > 0.0:  # w1 = 0 (w2 = 1: decay 1, or the first step) drops Q_g
-                        q_g = p.global_critic(s_c, a_pi, detach_others=self.detach_others)
+                        q_g = p.global_critic(s_c, a_pi, detach_others=self.detach_others, neighbors=graph)
                         q_pi = self.global_weight * q_g.min(dim=0).values
                     if self.dual_critic and local is data:
                         q_pi = q_pi + self.local_weight * p.local_critic(s_c, a_pi).min(dim=0).values

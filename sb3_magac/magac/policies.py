@@ -24,6 +24,7 @@ from ..common.graph import (
     check_graph_neighbors,
     critic_inputs,
     mlp,
+    nearest_neighbors,
 )
 from ..common.sac import AgentLayoutMixin, frozen
 
@@ -116,14 +117,16 @@ class GlobalCritic(nn.Module):
         """Critic k's first layer, the embedding of node j's ``[s_j, a_j]`` (``share_critic_layer``)."""
         return [net["embed"] for net in self.nets]
 
-    def forward(self, s: th.Tensor, a: th.Tensor, detach_others: bool = False) -> th.Tensor:
+    def forward(self, s: th.Tensor, a: th.Tensor, detach_others: bool = False,
+                neighbors: th.Tensor | None = None) -> th.Tensor:
         """``Q_g (n_critics, B, N)``. With ``detach_others`` ``Q_g(s_i, a)`` reads the other agents' nodes
-        detached, so its gradient reaches ``a_i`` only (MAAC's policy-gradient rule)."""
+        detached, so its gradient reaches ``a_i`` only (MAAC's policy-gradient rule). With ``neighbors``
+        (``GraphPolicy.critic_neighbors``) node i reads its neighbours' nodes only."""
         out = []
         for net, x in zip(self.nets, critic_inputs(s, a, n=len(self.nets))):  # (B, N, H + A): actions as nodes
             h = net["embed"](x)
             for layer in net["graph"]:
-                h = layer(h, detach_others)
+                h = layer(h, detach_others, neighbors)
             out.append(net["head"](h).squeeze(-1))
         return th.stack(out)
 
@@ -167,7 +170,10 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         agent to its ``k`` nearest agents (by the positions at ``position_slice`` of the observations) instead
         of every other agent: agent i aggregates the messages of the agents it sees with mpe2's
         ``num_agent_neighbors=k``. ``None`` (default): the paper's complete graph. The global critic's action
-        graph (``critic_graph_layers``) stays complete.
+        graph (``critic_graph_layers``) has its own, ``critic_graph_neighbors``.
+    :param critic_graph_neighbors: not the paper's, an option: the global critic's action graph joins node i's
+        ``[s_i, a_i]`` to its k nearest agents' ``[s_j, a_j]`` only (by the same positions), so ``Q_g(s_i, a)``
+        reads the actions of the agents that i sees; ``None`` (default): every other agent's.
     :param position_slice: ``[start, stop)`` of the agent's own position in its observation (mpe2's
         ``[velocity, position, ...]``: ``[2, 4]``); read only with ``graph_neighbors``.
     :param share_critic_layer: local critic k's first layer is global critic k's embedding of
@@ -183,7 +189,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
                  skip: bool = False, critic_aggregation: str | None = None, attention_heads: int = 4,
                  share_critic_encoder: bool = True, critic_encoder: bool = True, share_critic_layer: bool = False,
                  graph_neighbors: int | None = None, position_slice: Sequence[int] = (2, 4),
-                 optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+                 critic_graph_neighbors: int | None = None, optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None, use_sde: bool = False) -> None:
         super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
                          optimizer_kwargs=optimizer_kwargs, squash_output=True)
@@ -213,8 +219,10 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         self.critic_aggregation, self.attention_heads = critic_aggregation, attention_heads
         self.share_critic_encoder, self.critic_encoder = share_critic_encoder, critic_encoder
         self.share_critic_layer = share_critic_layer
-        check_graph_neighbors(graph_neighbors, position_slice, self.class_obs_dims)
+        for name, k in (("graph_neighbors", graph_neighbors), ("critic_graph_neighbors", critic_graph_neighbors)):
+            check_graph_neighbors(k, position_slice, self.class_obs_dims, name)
         self.graph_neighbors, self.position_slice = graph_neighbors, list(position_slice)
+        self.critic_graph_neighbors = critic_graph_neighbors
         action_dim = int(np.prod(action_space.shape))
 
         # the critics' (and, unless "separate", the actor's) encoder
@@ -302,6 +310,14 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         """No weight gradients for the critics inside (the actor loss needs only ``dQ/da``)."""
         return frozen([self.local_critic, self.global_critic])
 
+    def critic_neighbors(self, obs: th.Tensor) -> th.Tensor | None:
+        """The global critic's graph for the joint observations ``obs (B, N, D)``: each agent's
+        ``critic_graph_neighbors`` nearest agents ``(B, N, k)``, or ``None`` (every other agent's)."""
+        if self.critic_graph_neighbors is None or not self.critic_graph_layers:
+            return None
+        start, stop = self.position_slice
+        return nearest_neighbors(obs[..., start:stop], self.critic_graph_neighbors)
+
     def target_features(self, obs: th.Tensor) -> th.Tensor:
         return self.encoder_target(obs, self.class_index)
 
@@ -339,7 +355,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
                     attention_heads=self.attention_heads, share_critic_encoder=self.share_critic_encoder,
                     critic_encoder=self.critic_encoder, share_critic_layer=self.share_critic_layer,
                     graph_neighbors=self.graph_neighbors, position_slice=self.position_slice,
-                    optimizer_class=self.optimizer_class,
+                    critic_graph_neighbors=self.critic_graph_neighbors, optimizer_class=self.optimizer_class,
                     optimizer_kwargs=self.optimizer_kwargs)
         return data
 

@@ -64,8 +64,11 @@ class ConcatCritic(nn.Module):
         self.q_nets = nn.ModuleList(mlp(features_dim + n_agents * action_dim, net_arch, 1, activation_fn)
                                     for _ in range(n_critics))
 
-    def forward(self, s: th.Tensor, a: th.Tensor, detach_others: bool = False) -> th.Tensor:
-        """With ``detach_others`` row i reads the others' actions detached (gradient to ``a_i`` only)."""
+    def forward(self, s: th.Tensor, a: th.Tensor, detach_others: bool = False,
+                neighbors: th.Tensor | None = None) -> th.Tensor:
+        """With ``detach_others`` row i reads the others' actions detached (gradient to ``a_i`` only).
+        ``neighbors`` is always ``None`` here: ``MASACPolicy`` has no graph (``critic_graph_neighbors`` refused)."""
+        assert neighbors is None, "MASAC's concatenation critic has no graph to restrict"
         others = own_first(a.detach() if detach_others else a)[..., a.shape[-1]:]  # [a_{i+1}, ..., a_{i-1}]
         xs = critic_inputs(s, a, others, n=len(self.q_nets))
         return th.stack([q(x).squeeze(-1) for q, x in zip(self.q_nets, xs)])
@@ -80,9 +83,10 @@ class MASACPolicy(GraphPolicy):
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box, lr_schedule: Schedule,
                  n_agents: int = 1, **kwargs: Any) -> None:
         self.n_agents_fixed = int(n_agents)
-        if kwargs.get("graph_neighbors") is not None:
-            raise ValueError(f"graph_neighbors={kwargs['graph_neighbors']!r}: MASAC has no graph to restrict (its "
-                             "networks read every agent's observation, concatenated); drop it, or use MAGAC")
+        for key in ("graph_neighbors", "critic_graph_neighbors"):
+            if kwargs.get(key) is not None:
+                raise ValueError(f"{key}={kwargs[key]!r}: MASAC has no graph to restrict (its networks read "
+                                 "every agent's observation, concatenated); drop it, or use MAGAC")
         kwargs.setdefault("n_graph_layers", 0)
         super().__init__(observation_space, action_space, lr_schedule, **kwargs)
 
