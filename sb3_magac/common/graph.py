@@ -74,6 +74,13 @@ def nearest_neighbors(positions: th.Tensor, k: int) -> th.Tensor:
         return dist.topk(k, dim=-1, largest=False, sorted=True).indices
 
 
+def observed_neighbors(obs: th.Tensor, k: int, position_slice: Sequence[int]) -> th.Tensor:
+    """``nearest_neighbors`` of the joint observations ``obs (B, N, D)`` by each agent's own position,
+    ``obs[..., start:stop]`` (``position_slice``): ``(B, N, min(k, N - 1))``."""
+    start, stop = position_slice
+    return nearest_neighbors(obs[..., start:stop], k)
+
+
 def gather_neighbors(x: th.Tensor, neighbors: th.Tensor) -> th.Tensor:
     """Node j's row of ``x`` for every neighbour j of node i: ``(B, N, H), (B, N, k) -> (B, N, k, H)``."""
     rows = th.arange(x.shape[0], device=x.device).view(-1, 1, 1)
@@ -324,8 +331,7 @@ class StateEncoder(nn.Module):
         h = self.obs_encoder(obs, class_index)
         neighbors = None
         if self.graph_neighbors is not None and len(self.graph.layers):
-            start, stop = self.position_slice
-            neighbors = nearest_neighbors(obs[..., start:stop], self.graph_neighbors)
+            neighbors = observed_neighbors(obs, self.graph_neighbors, self.position_slice)
         s = self.graph(h, neighbors)
         return th.cat([h, s], dim=-1) if self.skip else s
 

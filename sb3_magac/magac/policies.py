@@ -24,7 +24,7 @@ from ..common.graph import (
     check_graph_neighbors,
     critic_inputs,
     mlp,
-    nearest_neighbors,
+    observed_neighbors,
 )
 from ..common.sac import AgentLayoutMixin, frozen
 
@@ -315,8 +315,7 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         ``critic_graph_neighbors`` nearest agents ``(B, N, k)``, or ``None`` (every other agent's)."""
         if self.critic_graph_neighbors is None or not self.critic_graph_layers:
             return None
-        start, stop = self.position_slice
-        return nearest_neighbors(obs[..., start:stop], self.critic_graph_neighbors)
+        return observed_neighbors(obs, self.critic_graph_neighbors, self.position_slice)
 
     def target_features(self, obs: th.Tensor) -> th.Tensor:
         return self.encoder_target(obs, self.class_index)
