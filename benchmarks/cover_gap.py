@@ -10,7 +10,9 @@ player, mean over episodes: the score (the one every table reports, ± the 95% C
 parts, the coverage term (``-N`` times the sum over steps of ``D_t``, the summed distance from each landmark
 to its nearest agent: every agent-step scores the team's ``-D_t``) and the collision term (the rest, each
 agent's own collisions); ``D_t`` at a few
-steps (how fast the agents spread, and where they settle); and at the last step the landmarks with no agent
+steps (how fast the agents spread, and where they settle); the agents' mean speed over steps 1-5 (how hard
+they push off: the action box allows the same force to every player); and at the last step the landmarks
+with no agent
 within ``--near`` (0.1: an agent's radius is 0.15) and the landmarks two or more agents are nearest to.
 A look at where a learner stops short of a rule, not a score to compare with the tables' 1000 episodes.
 """
@@ -68,23 +70,25 @@ def model_player(model: Any) -> Player:
 
 def play(env_id: str, env_kwargs: dict[str, Any], player: Player, episodes: int, seed: int,
          near: float) -> dict[str, np.ndarray]:
-    """Per episode: ``score``, ``coverage_term``, ``D`` at every step ``(episodes, T)``, ``uncovered`` and
-    ``shared`` at the last step."""
+    """Per episode: ``score``, ``coverage_term``, ``D`` at every step ``(episodes, T)``, ``speed`` (the agents'
+    mean speed over the first 5 steps), ``uncovered`` and ``shared`` at the last step."""
     env = make_parallel_env(env_id, **env_kwargs)
     world = env.unwrapped.world
-    out: dict[str, list] = {"score": [], "coverage_term": [], "D": [], "uncovered": [], "shared": []}
+    out: dict[str, list] = {"score": [], "coverage_term": [], "D": [], "speed": [], "uncovered": [], "shared": []}
     for ep in range(episodes):
         obs, _ = env.reset(seed=seed + ep)
-        score, ds, dist = 0.0, [], np.zeros((0, 0))
+        score, ds, speeds, dist = 0.0, [], [], np.zeros((0, 0))
         while env.agents:
             obs, _, _, _, infos = env.step(player(world, obs))
             score += sum(info["score"] for info in infos.values())
             d, dist = coverage(world)
             ds.append(d)
+            speeds.append(np.mean([np.linalg.norm(a.state.p_vel) for a in world.agents]))
         nearest = dist.argmin(axis=1)  # each landmark's nearest agent
         out["score"].append(score)
         out["coverage_term"].append(-len(world.agents) * sum(ds))
         out["D"].append(ds)
+        out["speed"].append(np.mean(speeds[:5]))
         out["uncovered"].append(int((dist.min(axis=1) > near).sum()))
         out["shared"].append(len(nearest) - len(set(nearest.tolist())))
     return {k: np.asarray(v, dtype=float) for k, v in out.items()}
@@ -114,13 +118,15 @@ def main() -> None:
     print(f"{args.env}, {args.episodes} episodes (seeds {args.seed}-{args.seed + args.episodes - 1}), env kwargs "
           f"{env_kwargs}\n")
     steps = " | ".join(f"D at {t}" for t in STEPS)
-    print(f"| player | score | coverage term | collision term | {steps} | uncovered at the end | shared |")
-    print("|---|---:|---:|---:|" + "---:|" * len(STEPS) + "---:|---:|")
+    print(f"| player | score | coverage term | collision term | {steps} | speed, steps 1-5 | uncovered at the end "
+          "| shared |")
+    print("|---|---:|---:|---:|" + "---:|" * len(STEPS) + "---:|---:|---:|")
     for name, player in players:
         r = play(args.env, env_kwargs, player, args.episodes, args.seed, args.near)
         d = " | ".join(f"{r['D'][:, t - 1].mean():.2f}" for t in STEPS)
         print(f"| {name} | {r['score'].mean():.2f} ± {confidence_interval(r['score']):.2f} | "
               f"{r['coverage_term'].mean():.2f} | {(r['score'] - r['coverage_term']).mean():.2f} | {d} | "
+              f"{r['speed'].mean():.3f} | "
               f"{r['uncovered'].mean():.2f} | {r['shared'].mean():.2f} |", flush=True)
 
 
