@@ -134,6 +134,13 @@ def test_graph_neighbors_is_checked() -> None:
                        ({"graph_neighbors": 2, "position_slice": [3, 3]}, "position_slice must be")):
         with pytest.raises(ValueError, match=match):
             small_model(policy_kwargs={**SMALL, **bad})
+    from gymnasium import spaces
+
+    from sb3_magac.magac.policies import GraphPolicy
+    tiny = spaces.Box(-1, 1, (3,)), spaces.Box(-1, 1, (2,))  # no room for a position at [2, 4)
+    GraphPolicy(*tiny, lambda _: 1e-3)  # no neighbour graph: the position slice is never read, nor checked
+    with pytest.raises(ValueError, match="position_slice must be"):
+        GraphPolicy(*tiny, lambda _: 1e-3, graph_neighbors=1)
     with pytest.raises(ValueError, match="critic_graph_neighbors must be a whole number >= 1"):
         small_model(policy_kwargs={**SMALL, "critic_graph_neighbors": -1})
     for key in ("graph_neighbors", "critic_graph_neighbors"):

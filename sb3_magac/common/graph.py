@@ -289,9 +289,11 @@ def orthogonal_init(module: nn.Module, gain: float = 2**0.5) -> None:
 def check_graph_neighbors(graph_neighbors: int | None, position_slice: Sequence[int],
                           class_obs_dims: Sequence[int], name: str = "graph_neighbors") -> None:
     """A neighbour graph (``StateEncoder``'s, or the global critic's, ``name``): k a whole number >= 1 (or None,
-    the complete graph), and the position slice ``[start, stop)`` inside every class's observation."""
-    if graph_neighbors is not None and (isinstance(graph_neighbors, bool) or not isinstance(graph_neighbors, int)
-                                        or graph_neighbors < 1):
+    the complete graph) and, where there is one, the position slice ``[start, stop)`` inside every class's
+    observation (never read, so never checked, without a neighbour graph)."""
+    if graph_neighbors is None:
+        return
+    if isinstance(graph_neighbors, bool) or not isinstance(graph_neighbors, int) or graph_neighbors < 1:
         raise ValueError(f"{name} must be a whole number >= 1 (each agent's k nearest agents) or None "
                          f"(every other agent, the paper's graph), got {graph_neighbors!r}")
     ok = (len(position_slice) == 2 and all(isinstance(i, int) and not isinstance(i, bool) for i in position_slice)
