@@ -61,7 +61,7 @@ def aggregate_edges(senders: th.Tensor, receivers: th.Tensor, act: nn.Module) ->
 
 def nearest_neighbors(positions: th.Tensor, k: int) -> th.Tensor:
     """The graph over each node's ``k`` nearest other nodes: ``(B, N, P) -> (B, N, min(k, N - 1))`` indices j,
-    nearest first (Euclidean distance between the positions; equal distances by index).
+    nearest first (Euclidean distance between the positions; equal distances in no promised order).
 
     Not the paper's (its graph joins every pair): an agent then hears only from the agents it would see
     with mpe2's ``num_agent_neighbors=k``, as a message passed between neighbours in view.
