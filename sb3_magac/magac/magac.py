@@ -58,7 +58,9 @@ class MAGAC(EntropyCoefMixin, MultiAgentOffPolicyAlgorithm):
         gradient through every ``Q_g(s_j, a)`` that ``a_i`` enters. With ``global_reward="reward"`` and
         ``decay < 1`` (the actor moving over to a global critic of individual rewards) set it ``True``: on
         tag-3v1 eq. 9's gradient through the others' actions scored 60.94 +- 53.96, through ``a_i`` alone
-        208.03 +- 11.55 (3 seeds each; docs/results.md, session 25).
+        208.03 +- 11.55 (3 seeds each; docs/results.md, session 25). Likewise for plain MAGAC with
+        ``global_reward="reward"`` and a critic graph: on cover-10 -625.05 / -646.30 without, -560.72 /
+        -540.03 with (seeds 0 / 1; docs/results.md, session 70).
     :param global_reward: what the global critic learns: ``"team"`` (the VecEnv's ``team_reward`` info,
         DESIGN.md's table) or ``"reward"`` (the VecEnv reward: on cover, team + the agent's collisions).
     :param local_batch: what the local critic (eq. 13) and the actor's local term (eq. 10) train on:
