@@ -25,12 +25,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
-from cover_scripted import LAWS, chooser
+from cover_scripted import LAWS, chooser, pd_forces
 
 from sb3_magac.common.evaluation import confidence_interval
-from sb3_magac.runs import load_model
-from sb3_magac.wrappers import make_parallel_env
+from sb3_magac.runs import load_model, saved_env_kwargs
+from sb3_magac.wrappers import make_parallel_env, make_vec_env
 from sb3_magac.wrappers.scripted import planar_action
 
 STEPS = (1, 3, 5, 10, 15, 25)  # the steps whose D_t the table shows
@@ -48,14 +47,10 @@ def coverage(world: Any) -> tuple[float, np.ndarray]:
 
 def law_player(law: str, kp: float, kd: float) -> Player:
     """``cover_scripted.py``'s law ``law`` (its defaults: 2 agents and 3 landmarks in view) at gains kp:kd."""
-    choose = chooser(law, 2, 3)
+    forces = pd_forces(chooser(law, 2, 3), kp, kd)
 
     def act(world: Any, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        pos = np.array([a.state.p_pos for a in world.agents])
-        vel = np.array([a.state.p_vel for a in world.agents])
-        marks = np.array([lm.state.p_pos for lm in world.landmarks])
-        force = np.clip(kp * (marks[choose(pos, marks)] - pos) - kd * vel, -1, 1)
-        return {a.name: planar_action(f) for a, f in zip(world.agents, force, strict=True)}
+        return {name: planar_action(f) for name, f in forces(world).items()}
     return act
 
 
@@ -108,10 +103,8 @@ def main() -> None:
     env_kwargs: dict[str, Any] = {}
     players: list[tuple[str, Player]] = []
     if args.model is not None:
-        config = args.model.parent / "config.yml"
-        env_kwargs = (yaml.safe_load(config.read_text()) or {}).get("env_kwargs") or {} if config.is_file() else {}
-        model = load_model(args.algo, args.model, env=None, device="cpu")
-        model.policy.set_agent_layout([0] * int(args.env.split("-")[1]))
+        env_kwargs = saved_env_kwargs(args.model)
+        model = load_model(args.algo, args.model, env=make_vec_env(args.env, n_envs=1, **env_kwargs), device="cpu")
         players.append((f"{args.algo} {args.model.parent.name}", model_player(model)))
     kp, kd = (float(g) for g in args.gains.split(":"))
     players += [(f"{law} {kp:g}:{kd:g}", law_player(law, kp, kd)) for law in args.laws]

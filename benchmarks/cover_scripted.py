@@ -86,15 +86,21 @@ def chooser(law: str, n_agents: int, n_marks: int) -> Chooser:
     return local_chooser(law, n_agents, n_marks)
 
 
-def episode_scores(env_id: str, episodes: int, choose: Chooser, kp: float, kd: float, seed: int) -> np.ndarray:
-    """The score of each of ``episodes`` episodes (seeds ``seed``, ``seed + 1``, ...) under one law."""
+def pd_forces(choose: Chooser, kp: float, kd: float) -> Callable[[Any], dict[str, np.ndarray]]:
+    """world -> each agent's PD force ``kp (target - p) - kd v``, clipped to the action box, towards the
+    landmark ``choose`` gives it this step."""
     def forces(world: Any) -> dict[str, np.ndarray]:
         pos = np.array([a.state.p_pos for a in world.agents])
         vel = np.array([a.state.p_vel for a in world.agents])
         marks = np.array([lm.state.p_pos for lm in world.landmarks])
         force = np.clip(kp * (marks[choose(pos, marks)] - pos) - kd * vel, -1, 1)
         return {a.name: f for a, f in zip(world.agents, force, strict=True)}
-    return scripted_scores(env_id, episodes, forces, seed)
+    return forces
+
+
+def episode_scores(env_id: str, episodes: int, choose: Chooser, kp: float, kd: float, seed: int) -> np.ndarray:
+    """The score of each of ``episodes`` episodes (seeds ``seed``, ``seed + 1``, ...) under one law."""
+    return scripted_scores(env_id, episodes, pd_forces(choose, kp, kd), seed)
 
 
 def main() -> None:

@@ -20,7 +20,7 @@ from .common.evaluation import confidence_interval, episode_scores, score_text
 from .experiment import RandomAgent, TrainSpec, fit_to_env, score, train_run
 from .hyperparams import algo_class, parse_overrides
 from .plotting import plot_monitor
-from .runs import EVAL_SEED, atomic_write, find_run_dir, load_model, model_path
+from .runs import EVAL_SEED, atomic_write, find_run_dir, load_model, model_path, saved_env_kwargs
 
 if TYPE_CHECKING:
     from .benchmark import BenchmarkSpec
@@ -94,12 +94,9 @@ def _resolve_model(args: argparse.Namespace) -> Path:
 def _env_kwargs(args: argparse.Namespace, model: Path) -> dict[str, Any]:
     """The env kwargs the model was trained with (``env_kwargs`` of the ``config.yml`` beside it, as rl-zoo
     reads its saved config), updated by ``--env-kwargs``."""
-    import yaml
-
-    config = model.parent / "config.yml"
-    saved = (yaml.safe_load(config.read_text()) or {}).get("env_kwargs") or {} if config.is_file() else {}
+    saved = saved_env_kwargs(model)
     if saved:
-        print(f"env kwargs of the training run ({config}): {saved}", flush=True)
+        print(f"env kwargs of the training run ({model.parent / 'config.yml'}): {saved}", flush=True)
     return {**saved, **parse_overrides(args.env_kwargs, "--env-kwargs")}
 
 

@@ -139,6 +139,15 @@ def checkpoint_wall_time(zip_path: Path | None) -> float:
         return 0.0
 
 
+def saved_env_kwargs(model: Path) -> dict[str, Any]:
+    """The env kwargs a model was trained with: ``env_kwargs`` of the ``config.yml`` beside its zip (as
+    rl-zoo reads its saved config), or ``{}`` where there is none."""
+    import yaml
+
+    config = Path(model).parent / "config.yml"
+    return (yaml.safe_load(config.read_text()) or {}).get("env_kwargs") or {} if config.is_file() else {}
+
+
 def load_model(algo: str, path: Path, env: Any = None, device: str = "auto", **kwargs: Any) -> BaseAlgorithm:
     """``<Algo>.load`` with a one-line error for a file that is missing, not a zip, truncated, or saved by
     another algorithm: the algorithms here check in their own ``load``, SB3's ``SAC`` through ``load_checked``."""

@@ -87,16 +87,15 @@ def gather_neighbors(x: th.Tensor, neighbors: th.Tensor) -> th.Tensor:
     return x[rows, neighbors]
 
 
-def aggregate_neighbors(messages: th.Tensor, neighbors: th.Tensor, how: str = "mean",
-                        receivers: th.Tensor | None = None, act: nn.Module | None = None) -> th.Tensor:
-    """``aggregate_others`` (``how``) or, with ``receivers`` and ``act``, ``aggregate_edges`` over each node's
-    neighbours alone (``nearest_neighbors``). ``(B, N, H) -> (B, N, H)``; a node without neighbours (k = 0)
-    receives zeros."""
+def aggregate_neighbors(messages: th.Tensor, neighbors: th.Tensor, how: str, receivers: th.Tensor | None,
+                        act: nn.Module) -> th.Tensor:
+    """``aggregate_others`` (``how``) or, with ``receivers``, ``aggregate_edges`` (``act`` per pair) over each
+    node's neighbours alone (``nearest_neighbors``). ``(B, N, H) -> (B, N, H)``; a node without neighbours
+    (k = 0) receives zeros."""
     if neighbors.shape[-1] == 0:
         return th.zeros_like(messages)
     m = gather_neighbors(messages, neighbors)  # [b, i, slot, H]
     if receivers is not None:
-        assert act is not None, "an edge aggregation needs its activation"
         return act(m + receivers.unsqueeze(2)).mean(dim=2)
     if how == "mean":
         return m.mean(dim=2)
@@ -246,9 +245,8 @@ class GraphLayer(nn.Module):
         if self.attention is not None:
             agg = self.attention(h, messages, others=src, neighbors=neighbors)
         elif neighbors is not None:
-            edge = self.W_u is not None
-            agg = aggregate_neighbors(messages, neighbors, self.aggregation, self.W_u(h) if edge else None,
-                                      self.act if edge else None)
+            receivers = self.W_u(h) if self.W_u is not None else None
+            agg = aggregate_neighbors(messages, neighbors, self.aggregation, receivers, self.act)
         elif self.W_u is not None:
             agg = aggregate_edges(messages, self.W_u(h), self.act)
         else:

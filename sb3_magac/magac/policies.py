@@ -219,8 +219,8 @@ class GraphPolicy(AgentLayoutMixin, BasePolicy):
         self.critic_aggregation, self.attention_heads = critic_aggregation, attention_heads
         self.share_critic_encoder, self.critic_encoder = share_critic_encoder, critic_encoder
         self.share_critic_layer = share_critic_layer
-        for name, k in (("graph_neighbors", graph_neighbors), ("critic_graph_neighbors", critic_graph_neighbors)):
-            check_graph_neighbors(k, position_slice, self.class_obs_dims, name)
+        # graph_neighbors is checked by the StateEncoder that reads it (make_encoder)
+        check_graph_neighbors(critic_graph_neighbors, position_slice, self.class_obs_dims, "critic_graph_neighbors")
         self.graph_neighbors, self.position_slice = graph_neighbors, list(position_slice)
         self.critic_graph_neighbors = critic_graph_neighbors
         action_dim = int(np.prod(action_space.shape))
