@@ -25,7 +25,7 @@ from sb3_magac.wrappers import (
     mpe2_module,
     parse_env_id,
 )
-from sb3_magac.wrappers.scenarios import split_cover, split_tag, spread_potential
+from sb3_magac.wrappers.scenarios import coverage_difference, split_cover, split_tag, spread_potential
 from sb3_magac.wrappers.scripted import planar_action
 
 EPISODE = 25  # the default max_cycles
@@ -764,6 +764,46 @@ def test_cover_difference_reward_is_the_team_reward_less_the_team_reward_without
             make_vec_env("cover-3", difference_reward=bad)
     with pytest.raises(ValueError, match=r"unknown kwarg\(s\) \['difference_reward'\] for env 'tag-3v1'"):
         make_vec_env("tag-3v1", difference_reward=1.0)
+
+
+def test_cover_collision_weight_scales_the_collisions_in_the_individual_reward_only() -> None:
+    """``collision_weight=c`` multiplies the agent's collisions in its individual reward, beside the difference
+    reward; team reward and score are the unshaped split's, so ``reward: score+individual`` with c = 0 learns
+    the score plus w D_i, the collisions counted once. c = 1 is the default, and no shaping."""
+    from sb3_magac.common.inputs import reward_kwargs
+
+    w = 2.0
+    envs = {c: make_parallel_env("cover-3", reward="score+individual", difference_reward=w, collision_weight=c)
+            for c in (1.0, 0.5, 0.0)}
+    for env in envs.values():
+        env.reset(seed=0)
+        world = env.unwrapped.world
+        for a, pos in zip(world.agents, [(0.0, 0.0), (0.05, 0.0), (1.0, 1.0)], strict=True):  # agents 0, 1 collide
+            a.state.p_pos = np.array(pos)
+    names = [a.name for a in envs[1.0].unwrapped.world.agents]
+    split = {c: env.split(env.env, names, {}) for c, env in envs.items()}
+    plain = split_cover(envs[1.0].env, names, {})
+    diff = [split[1.0].individual[a] - plain.individual[a] for a in names]  # w * D_i
+    assert plain.individual[names[0]] < 0 and plain.individual[names[2]] == 0  # a collision, and none
+    for c in (0.5, 0.0):
+        np.testing.assert_allclose([split[c].individual[a] for a in names],
+                                   [c * plain.individual[a] + d for a, d in zip(names, diff, strict=True)])
+        for field in ("team", "score", "reward"):
+            assert getattr(split[c], field) == getattr(plain, field)
+    env = envs[0.0]  # the learning reward: the score plus w * D_i
+    _, rewards, *_ = env.step({a: env.action_space(a).sample() * 0 for a in names})
+    world = env.unwrapped.world
+    d, team = coverage_difference(world), float(env.unwrapped.scenario.global_reward(world))
+    collisions = {x.name: float(env.unwrapped.scenario.reward(x, world)) for x in world.agents}
+    assert collisions[names[0]] < 0  # still touching after the step: c = 1 would count it twice here
+    for a in names:
+        assert rewards[a] == pytest.approx(team + collisions[a] + w * d[a])
+    assert reward_kwargs({"collision_weight": 0.0}) == ["collision_weight"]
+    assert reward_kwargs({"collision_weight": 1.0}) == []
+    with pytest.raises(ValueError, match="collision_weight must be a number >= 0"):
+        make_vec_env("cover-3", collision_weight=-1.0)
+    with pytest.raises(ValueError, match=r"unknown kwarg\(s\) \['collision_weight'\] for env 'tag-3v1'"):
+        make_vec_env("tag-3v1", collision_weight=0.0)
 
 
 # ----- 8. subprocess mode --------------------------------------------------------------------------------

@@ -10,7 +10,8 @@
 it overlaps, ``pincer_bonus=b`` adds ``b`` for each other predator touching the same prey from the
 opposite side, ``spread_shaping=c`` adds the potential-based term ``Phi_i(s') - Phi_i(s)`` of
 ``spread_potential`` (a predator near the prey with no other near predator on its side); cover's
-``difference_reward=w`` adds w times each agent's difference reward D_i to its individual reward:
+``difference_reward=w`` adds w times each agent's difference reward D_i to its individual reward and
+``collision_weight=c`` scales the collisions there:
 shaping terms for the learners, never part of the score; on any id ``agent_id=True`` appends a one-hot
 of each learning agent's index to its observation, ``with_agent_ids``, and ``planar_actions=True`` makes
 each learning agent's action the 2-D force itself, ``PlanarActions``.)
@@ -64,22 +65,25 @@ def _agent(world: Any, name: str) -> Any:
 
 
 def split_cover(env: ParallelEnv, agents: list[str], rewards: dict[str, float],
-                difference_reward: float = 0.0) -> Split:
+                difference_reward: float = 0.0, collision_weight: float = 1.0) -> Split:
     """simple_spread: team = ``global_reward`` (minus the summed nearest-agent distances), individual =
     ``reward(agent)`` (minus its collisions); each agent-step scores team + collisions.
 
     ``difference_reward=w`` adds w times the agent's difference reward (Wolpert & Tumer's D_i = G(z) -
     G(z_-i), ``coverage_difference``) to its individual reward: a shaping term for the learners, never
     part of the score. Learned beside the score (``reward="score+individual"``, w = 3: zoo's cover-10
-    entries); alone it does not learn (docs/results.md, session 36)."""
+    entries); alone it does not learn (docs/results.md, session 36). ``collision_weight=c`` scales the
+    collisions in the individual reward (never in the score): beside the score, c = 0 learns
+    ``score + w D_i``, the agent's collisions counted once, as the score counts them, where the default
+    c = 1 counts them twice."""
     base = env.unwrapped
     team = float(base.scenario.global_reward(base.world))
     collisions = {a: float(base.scenario.reward(_agent(base.world, a), base.world)) for a in agents}
     score = {a: team + collisions[a] for a in agents}
-    ind = collisions
+    ind = {a: collision_weight * collisions[a] for a in agents} if collision_weight != 1.0 else collisions
     if difference_reward:
         diff = coverage_difference(base.world)
-        ind = {a: collisions[a] + difference_reward * diff[a] for a in agents}
+        ind = {a: ind[a] + difference_reward * diff[a] for a in agents}
     return Split({a: team for a in agents}, ind, score, score)
 
 
@@ -250,13 +254,17 @@ WRAPPER_KWARGS = {"prey": "tag only: 'random' (default), 'flee' or 'learn'",
                   "difference_reward": "cover only: w adds w times each agent's difference reward (its own "
                                        "share of the team reward) to its individual reward (default 0; the score "
                                        "is unchanged)",
+                  "collision_weight": "cover only: c multiplies the agent's collisions in its individual reward "
+                                      "(default 1; 0 with reward: score+individual counts them once, as the "
+                                      "score does; the score is unchanged)",
                   "agent_id": "True appends a one-hot of the agent's index (among the learning agents) to its "
                               "observation, so agents that share parameters can take different roles (default "
                               "False; the observation then grows with N, so no transfer across N)",
                   "planar_actions": "True makes each learning agent's action the 2-D force in [-1, 1]^2 in place of "
                                     "mpe2's [no_action, left, right, down, up] (default False)"}
 TAG_SHAPING = ("overlap_penalty", "pincer_bonus", "spread_shaping")  # tag's shaping terms: numbers >= 0
-SHAPING = {split_tag: TAG_SHAPING, split_cover: ("difference_reward",)}  # a split's shaping kwargs
+SHAPING = {split_tag: TAG_SHAPING, split_cover: ("difference_reward", "collision_weight")}  # a split's shaping kwargs
+SHAPING_DEFAULTS = {"collision_weight": 1.0}  # a shaping kwarg's no-op value where it is not 0
 FAMILIES = ("cover-N", "formation-N", "tag-PvQ", "<any mpe2 module or family, e.g. simple_line>")
 
 
@@ -402,7 +410,7 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
             raise ValueError(f"{key} must be a number >= 0, got {value!r}")
     spread = float(shaping.pop("spread_shaping", 0.0))  # paid by RewardSplit, not the split
     potential = functools.partial(spread_potential, weight=spread) if spread else None
-    if any(shaping.values()):
+    if any(v != SHAPING_DEFAULTS.get(k, 0) for k, v in shaping.items()):
         split = functools.partial(spec.split, **{k: float(v) for k, v in shaping.items()})
     try:
         env = _env_module(spec).parallel_env(**kwargs)  # (no probe reset: it would seed every unseeded copy alike)
