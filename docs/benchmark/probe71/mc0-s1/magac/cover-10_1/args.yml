@@ -1,0 +1,23 @@
+command: train
+algo: magac
+env: cover-10
+log_folder: docs/benchmark/probe71/mc0-s1
+seed: 1
+env_kwargs: null
+device: auto
+threads: 1
+n_timesteps: 250000
+n_envs: null
+eval_freq: 25000
+eval_episodes: 20
+final_episodes: 1000
+save_freq: -1
+save_replay_buffer: false
+hyperparams: ['env_kwargs:{reward: score+individual, difference_reward: 3, collision_weight:
+    0, num_agent_neighbors: 2, num_landmark_neighbors: 3}']
+tensorboard_log: null
+no_tensorboard: false
+progress: false
+trained_agent: null
+verbose: 1
+argv: null
