@@ -98,6 +98,9 @@ cover-3: &cover3
 # One per-pair graph layer in the actor (session 48, -params 'policy_kwargs:{..., n_graph_layers: 1,
 #   aggregation: edge | attention}', 1000 episodes): edge -488.34 / -529.52 (seeds 0, 1; this entry -501.56 /
 #   -513.65), attention -520.45 (seed 0): no gain, at 1.3-1.8x the time; the entry keeps no graph here.
+# The collisions counted once in the learned reward, as the score counts them (session 71, -params
+#   'env_kwargs:{..., collision_weight: 0}', 1000 episodes): -490.09 / -521.38 (seeds 0, 1; this entry -501.56 /
+#   -513.65), SAC with it -551.52 / -521.42 (its entry -542.89 / -514.18): not adopted (docs/results.md).
 cover-10:
   <<: *table1
   n_timesteps: 1250000
