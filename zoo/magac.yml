@@ -93,7 +93,8 @@ cover-3: &cover3
 #   Seeds 3 and 4 (session 42): -503.58, -504.11, so -502.32 +- 5.50 (5 seeds); SAC -506.68 +- 6.75 (5),
 #   +4.36 (p = 0.20): a tie over 5 seeds each. With -params learning_rate:lin_0.001 for both (session 43,
 #   docs/benchmark/c10-lin): -494.74 +- 19.06 vs SAC -502.27 +- 7.52 (4 seeds each), +7.53 (p = 0.31): a tie;
-#   the schedule lifts both alike, so the entry keeps its constant rate. Seed 5 (session 47): -493.83, so
+#   the schedule lifts both alike, so the entry keeps its constant rate. With seed 4 of both (session 71):
+#   -494.84 +- 12.88 vs SAC -498.43 +- 11.81 (5 seeds each), +3.59 (p = 0.59). Seed 5 (session 47): -493.83, so
 #   -500.90 +- 5.53 over 6 seeds; SAC -503.85 +- 8.87 (6), a tie.
 # One per-pair graph layer in the actor (session 48, -params 'policy_kwargs:{..., n_graph_layers: 1,
 #   aggregation: edge | attention}', 1000 episodes): edge -488.34 / -529.52 (seeds 0, 1; this entry -501.56 /

@@ -39,7 +39,8 @@ cover-3:
 #   40): -511.13, -501.89, -504.32 = -505.78 +- 11.90 (1925-2341 s a run); MAGAC -504.68 +- 12.44 (2 seeds).
 #   Seed 3 (session 41): -513.77, so -507.78 +- 8.89 (4 seeds); MAGAC -501.30 +- 14.76 (3), p = 0.21.
 #   Seed 4 (session 42): -502.26, so -506.68 +- 6.75 (5 seeds); MAGAC -502.32 +- 5.50 (5), p = 0.20.
-#   With -params learning_rate:lin_0.001 (session 43): -502.27 +- 7.52 (4 seeds), MAGAC with it -494.74 +- 19.06.
+#   With -params learning_rate:lin_0.001 (session 43): -502.27 +- 7.52 (4 seeds), MAGAC with it -494.74 +- 19.06;
+#   with seed 4 (session 71): -498.43 +- 11.81 (5 seeds), MAGAC -494.84 +- 12.88 (p = 0.59): a tie.
 # Session 71 at 1000 episodes (seeds 0, 1): this entry gives session 36's figures on today's code (-542.89,
 #   -514.18); with env_kwargs collision_weight 0 (the collisions counted once) -551.52 / -521.42: not adopted.
 cover-10:
