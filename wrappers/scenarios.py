@@ -268,6 +268,12 @@ SHAPING_DEFAULTS = {"collision_weight": 1.0}  # a shaping kwarg's no-op value wh
 FAMILIES = ("cover-N", "formation-N", "tag-PvQ", "<any mpe2 module or family, e.g. simple_line>")
 
 
+def shaping_is_set(key: str, value: Any) -> bool:
+    """Whether shaping kwarg ``key`` at ``value`` changes the learning reward: anything but its no-op value
+    (0, or ``SHAPING_DEFAULTS``')."""
+    return value != SHAPING_DEFAULTS.get(key, 0)
+
+
 @functools.cache
 def _mpe2_modules() -> list[str]:
     from mpe2.all_modules import mpe_environments
@@ -410,7 +416,7 @@ def make_parallel_env(env_id: str, **env_kwargs: Any) -> ParallelEnv:
             raise ValueError(f"{key} must be a number >= 0, got {value!r}")
     spread = float(shaping.pop("spread_shaping", 0.0))  # paid by RewardSplit, not the split
     potential = functools.partial(spread_potential, weight=spread) if spread else None
-    if any(v != SHAPING_DEFAULTS.get(k, 0) for k, v in shaping.items()):
+    if any(shaping_is_set(k, v) for k, v in shaping.items()):
         split = functools.partial(spec.split, **{k: float(v) for k, v in shaping.items()})
     try:
         env = _env_module(spec).parallel_env(**kwargs)  # (no probe reset: it would seed every unseeded copy alike)

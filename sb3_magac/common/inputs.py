@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import torch.nn as nn
 
-from ..wrappers.scenarios import SHAPING, SHAPING_DEFAULTS
+from ..wrappers.scenarios import SHAPING, shaping_is_set
 
 #: whole-number policy options and their least value (the ones a policy here has; absent keys are skipped)
 WHOLE_OPTIONS = {"hidden_dim": 1, "n_graph_layers": 0, "critic_graph_layers": 0, "attention_heads": 1,
@@ -151,9 +151,9 @@ class RewardConfigWarning(UserWarning):
 
 def reward_kwargs(env_kwargs: Mapping[str, Any]) -> list[str]:
     """The env kwargs that change a learning reward: ``reward`` (when not "score") and the shaping terms set
-    to other than their no-op value (0, or ``SHAPING_DEFAULTS``')."""
-    shaping = sorted({k for keys in SHAPING.values() for k in keys
-                      if env_kwargs.get(k, SHAPING_DEFAULTS.get(k, 0)) != SHAPING_DEFAULTS.get(k, 0)})
+    to other than their no-op value (``shaping_is_set``)."""
+    shaping = sorted({k for keys in SHAPING.values() for k in keys if k in env_kwargs
+                      and shaping_is_set(k, env_kwargs[k])})
     return (["reward"] if env_kwargs.get("reward", "score") != "score" else []) + shaping
 
 
